@@ -1,0 +1,1 @@
+"""Reference policies of tampnav-bench (oracles and simple baselines)."""

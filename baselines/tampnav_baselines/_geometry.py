@@ -1,0 +1,135 @@
+"""Projection helpers shared by the reference baselines.
+
+Conventions are those of :mod:`tampnav_bench.sim.rig`: OpenCV intrinsics ``K`` with integer
+pixel (u, v) at the centre of column u, row v; OpenCV camera poses (x right, y down, z
+forward); planar z-depth. Poses come from ``PolicyObservation.cam_to_odom``, so every point
+here is in the odometry frame (x ahead of / y left of the start pose, z up from the floor).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def project_points(
+    points: np.ndarray, k: np.ndarray, cam_to_odom: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Project (N, 3) odometry-frame points into one camera.
+
+    Returns ``(uv, z)``: (N, 2) pixel coordinates (column u, row v; NaN behind the camera)
+    and (N,) the points' camera z (planar depth; ≤ 0 behind the camera).
+    """
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    r, t = cam_to_odom[:3, :3], cam_to_odom[:3, 3]
+    cam = (pts - t) @ r  # = Rᵀ (p − t), row-wise
+    z = cam[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hom = cam @ np.asarray(k, dtype=np.float64).T
+        uv = hom[:, :2] / hom[:, 2:3]
+    uv[z <= 1e-9] = np.nan
+    return uv, z
+
+
+def lift_pixels(
+    u: np.ndarray | float,
+    v: np.ndarray | float,
+    depth: np.ndarray | float,
+    k: np.ndarray,
+    cam_to_odom: np.ndarray,
+) -> np.ndarray:
+    """Lift pixels with planar depth to odometry-frame points, P = R·d·K⁻¹[u, v, 1]ᵀ + t.
+
+    Vectorised over ``u``, ``v`` and ``depth`` (broadcast together); returns (..., 3).
+    """
+    u, v, d = np.broadcast_arrays(
+        np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64),
+        np.asarray(depth, dtype=np.float64),
+    )
+    fx, fy, cx, cy = k[0, 0], k[1, 1], k[0, 2], k[1, 2]
+    cam = np.stack([(u - cx) / fx * d, (v - cy) / fy * d, d], axis=-1)
+    return cam @ cam_to_odom[:3, :3].T + cam_to_odom[:3, 3]
+
+
+def pixel_in_image(uv: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Mask of pixel coordinates whose *rounded* pixel lies inside a width×height image."""
+    uv = np.atleast_2d(uv)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(uv).all(axis=1)
+        ur, vr = np.round(np.where(ok, uv[:, 0], -1)), np.round(np.where(ok, uv[:, 1], -1))
+        return ok & (ur >= 0) & (ur <= width - 1) & (vr >= 0) & (vr <= height - 1)
+
+
+def visible_points(
+    points: np.ndarray,
+    k: np.ndarray,
+    cam_to_odom: np.ndarray,
+    depth: np.ndarray,
+    *,
+    abs_tol: float = 0.08,
+    rel_tol: float = 0.03,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which odometry-frame points one view sees, and at which integer pixels.
+
+    A point is visible when its rounded pixel is inside the (H, W) ``depth`` image and the
+    rendered depth there agrees with the point's camera z within ``abs_tol + rel_tol·z``
+    (i.e. nothing occludes it). Returns ``(mask (N,), pixels (N, 2) int)``; pixels of
+    invisible points are (−1, −1).
+    """
+    h, w = depth.shape
+    uv, z = project_points(points, k, cam_to_odom)
+    inside = pixel_in_image(uv, w, h)
+    pix = np.full((len(z), 2), -1, dtype=np.int64)
+    pix[inside] = np.round(uv[inside]).astype(np.int64)
+    vis = np.zeros(len(z), dtype=bool)
+    if inside.any():
+        d = depth[pix[inside, 1], pix[inside, 0]].astype(np.float64)
+        zi = z[inside]
+        vis[inside] = np.isfinite(d) & (d > 0) & (np.abs(d - zi) <= abs_tol + rel_tol * zi)
+    pix[~vis] = -1
+    return vis, pix
+
+
+def floor_mask(
+    depth: np.ndarray, k: np.ndarray, cam_to_odom: np.ndarray, tol: float = 0.05
+) -> np.ndarray:
+    """(H, W) mask of pixels whose lifted point lies on the floor (|z| ≤ ``tol`` metres)."""
+    h, w = depth.shape
+    vv, uu = np.mgrid[0:h, 0:w]
+    d = np.asarray(depth, dtype=np.float64)
+    valid = np.isfinite(d) & (d > 0)
+    pts = lift_pixels(uu, vv, np.where(valid, d, 0.0), k, cam_to_odom)
+    return valid & (np.abs(pts[..., 2]) <= tol)
+
+
+def path_arclength(path: np.ndarray) -> np.ndarray:
+    """Cumulative arc length (N,) of an (N, D) polyline, starting at 0."""
+    p = np.asarray(path, dtype=np.float64)
+    if len(p) == 0:
+        return np.zeros(0)
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)])
+
+
+def point_along(path: np.ndarray, s: np.ndarray | float) -> np.ndarray:
+    """Points at arc lengths ``s`` along an (N, D) polyline (clamped to its ends)."""
+    p = np.asarray(path, dtype=np.float64)
+    cum = path_arclength(p)
+    s_arr = np.clip(np.atleast_1d(np.asarray(s, dtype=np.float64)), 0.0, cum[-1])
+    out = np.stack([np.interp(s_arr, cum, p[:, j]) for j in range(p.shape[1])], axis=-1)
+    return out[0] if np.ndim(s) == 0 else out
+
+
+def relative_heading(odometry: np.ndarray, target_xy: np.ndarray) -> tuple[float, float]:
+    """(distance, heading) of ``target_xy`` from the agent pose ``odometry`` = (x, y, yaw).
+
+    The heading is counter-clockwise from the agent's heading, wrapped to (−π, π].
+    """
+    x, y, yaw = (float(c) for c in odometry[:3])
+    dx, dy = float(target_xy[0]) - x, float(target_xy[1]) - y
+    a = math.atan2(dy, dx) - yaw
+    a = (a + math.pi) % (2 * math.pi) - math.pi
+    if a <= -math.pi:
+        a += 2 * math.pi
+    return math.hypot(dx, dy), a

@@ -1,0 +1,93 @@
+"""``tampnav-bench run``: score a policy on a benchmark split.
+
+Usage::
+
+    tampnav-bench run --policy oracle --split val_unseen
+    tampnav-bench run --policy mypkg.module:MyPolicy --split val_unseen --limit 50 --workers 2
+    tampnav-bench run --policy random --episodes 12 40 --seed 3 --out runs/random-s3
+
+Exit code 0 when the run completed (even if the policy failed some episodes, which are
+recorded with their reason), 2 on harness or input errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``run``."""
+    p = sub.add_parser("run", help="run a policy on a benchmark split and score it")
+    add_run_arguments(p)
+    p.set_defaults(func=_run)
+
+
+def add_run_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments shared by ``run`` and the analysis commands that run policies."""
+    p.add_argument("--policy", default="oracle",
+                   help="registered name (oracle, oracle-atomic, random, forward, blind, …) "
+                        "or package.module:Class")
+    p.add_argument("--policy-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="keyword argument for the policy constructor (JSON value), repeatable")
+    p.add_argument("--benchmark", default="r2r-proc-v1")
+    p.add_argument("--split", default="val_unseen")
+    p.add_argument("--limit", type=int, default=None, help="first N episodes only")
+    p.add_argument("--episodes", nargs="+", default=(), metavar="ID", help="these episode ids")
+    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rig", default="paper", help="camera rig preset (paper, r2r-ce, go2)")
+    p.add_argument("--max-decisions", type=int, default=50)
+    p.add_argument("--step-timeout", type=float, default=60.0,
+                   help="seconds a policy may take per decision")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: runs/<benchmark>/<split>/<policy>-s<seed>)")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def parse_policy_args(items: list[str]) -> dict:
+    """``KEY=VALUE`` pairs to kwargs; values are JSON when they parse, strings otherwise."""
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise SystemExit(f"--policy-arg {item!r}: expected KEY=VALUE")
+        k, v = item.split("=", 1)
+        try:
+            out[k] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k] = v
+    return out
+
+
+def config_from_args(args: argparse.Namespace, **overrides):
+    """The RunConfig for parsed arguments."""
+    from tampnav_bench.harness.config import RunConfig
+
+    fields = {
+        "policy": args.policy, "policy_kwargs": parse_policy_args(args.policy_arg),
+        "benchmark": args.benchmark, "split": args.split, "limit": args.limit,
+        "episodes": tuple(str(e) for e in args.episodes), "seed": args.seed,
+        "workers": args.workers, "rig": args.rig, "max_decisions": args.max_decisions,
+        "step_timeout": args.step_timeout,
+    }
+    fields.update(overrides)
+    return RunConfig(**fields)
+
+
+def default_out(cfg) -> Path:
+    """``runs/<benchmark>/<split>/<policy>-s<seed>``."""
+    name = cfg.policy.replace(":", "_").replace("/", "_")
+    return Path("runs") / cfg.benchmark / cfg.split / f"{name}-s{cfg.seed}"
+
+
+def _run(args: argparse.Namespace) -> int:
+    from tampnav_bench.harness.run import run
+    from tampnav_bench.harness.summary import format_table
+
+    cfg = config_from_args(args)
+    out = args.out or default_out(cfg)
+    summary = run(cfg, out, progress=not args.no_progress)
+    print(format_table([(cfg.policy, summary)]))
+    print(f"results: {out}/episodes.jsonl, {out}/summary.json, config: {out}/config.json")
+    return 0

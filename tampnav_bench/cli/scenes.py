@@ -1,0 +1,74 @@
+"""``tampnav-bench scenes``: build, preview and list scenes.
+
+Usage::
+
+    tampnav-bench scenes build --seed 7 --size large --out /tmp/scenes
+    tampnav-bench scenes preview house-gen-v1-large-s0007 --out /tmp/preview [--pose X Y YAW]
+    tampnav-bench scenes list
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``scenes`` and its subcommands."""
+    p = sub.add_parser("scenes", help="build, preview and list scenes")
+    ssub = p.add_subparsers(dest="scenes_command", required=True)
+
+    b = ssub.add_parser("build", help="generate one procedural house and write its folder")
+    b.add_argument("--seed", type=int, required=True)
+    b.add_argument("--size", default="medium", help="tiny, small, medium or large")
+    b.add_argument("--out", type=Path, default=None,
+                   help="parent folder (default: the scene cache)")
+    b.add_argument("--force", action="store_true", help="rebuild even if the folder exists")
+    b.set_defaults(func=_build)
+
+    v = ssub.add_parser("preview", help="top-down map and a sheet of the views from a pose")
+    v.add_argument("scene", help="scene id or folder")
+    v.add_argument("--out", type=Path, required=True)
+    v.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "YAW"), default=None,
+                   help="agent pose for the view sheet (default: a central navigable point)")
+    v.add_argument("--rig", default="paper")
+    v.set_defaults(func=_preview)
+
+    ls = ssub.add_parser("list", help="scenes available locally (committed and cached)")
+    ls.set_defaults(func=_list)
+
+
+def _build(args: argparse.Namespace) -> int:
+    from tampnav_bench.paths import cache_dir
+    from tampnav_bench.scenes.procgen import generate_house
+    from tampnav_bench.scenes.scene import build_scene
+
+    t0 = time.perf_counter()
+    spec = generate_house(args.seed, args.size)
+    parent = args.out if args.out is not None else cache_dir() / "scenes"
+    out = build_scene(spec, parent / spec.scene_id, overwrite=args.force)
+    dt = time.perf_counter() - t0
+    print(f"{spec.scene_id}: {len(spec.rooms)} rooms, {len(spec.objects)} objects, "
+          f"{len(spec.doors)} doors, built in {dt:.1f} s")
+    print(out)
+    return 0
+
+
+def _preview(args: argparse.Namespace) -> int:
+    from tampnav_bench.viz.preview import write_preview
+
+    for path in write_preview(args.scene, args.out, pose=args.pose, rig=args.rig):
+        print(path)
+    return 0
+
+
+def _list(args: argparse.Namespace) -> int:
+    from tampnav_bench.paths import cache_dir, committed_scenes_dir
+
+    for label, root in (("committed", committed_scenes_dir()), ("cache", cache_dir() / "scenes")):
+        names = sorted(p.name for p in root.glob("*") if (p / "scene.json").is_file())
+        print(f"{label} ({root}): {len(names)}")
+        for n in names:
+            print(f"  {n}")
+    return 0

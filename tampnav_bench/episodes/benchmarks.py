@@ -1,0 +1,120 @@
+"""The benchmark registry: versioned episode sets with their splits, read from ``episodes/``.
+
+Each benchmark is a folder ``episodes/<benchmark-id>/`` holding ``benchmark.json`` (the
+manifest: id, style, generator versions, the houses and sha256 of every split file) plus one
+``{split}.json.gz`` and ``{split}_gt.json.gz`` per split, in VLN-CE's schema. Anything that
+changes results gets a new id (``r2r-proc-v2``); the files of an id never change.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tampnav_bench.episodes.io import load_episodes, load_ground_truth
+from tampnav_bench.episodes.schema import Episode, GroundTruth
+from tampnav_bench.errors import EpisodeError
+from tampnav_bench.paths import REPO_ROOT
+from tampnav_bench.registry import Registry
+
+SPLITS = ("train", "val_seen", "val_unseen", "test")
+
+
+def episodes_root() -> Path:
+    """Folder of committed benchmarks (``$TAMPNAV_EPISODES_DIR`` overrides)."""
+    return Path(os.environ.get("TAMPNAV_EPISODES_DIR", REPO_ROOT / "episodes"))
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """One versioned benchmark (e.g. ``r2r-proc-v1``) backed by a folder of split files."""
+
+    benchmark_id: str
+    path: Path
+    manifest: dict[str, Any] = field(repr=False)
+
+    @property
+    def style(self) -> str:
+        """``r2r`` or ``rxr``."""
+        return str(self.manifest["style"])
+
+    @property
+    def splits(self) -> tuple[str, ...]:
+        """Available split names."""
+        return tuple(s for s in SPLITS if s in self.manifest["splits"])
+
+    def _split(self, split: str) -> dict[str, Any]:
+        if split not in self.manifest["splits"]:
+            import difflib
+
+            close = difflib.get_close_matches(split, list(self.manifest["splits"]), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise EpisodeError(f"benchmark {self.benchmark_id!r} has no split {split!r}{hint} "
+                               f"(splits: {', '.join(self.splits)})")
+        return self.manifest["splits"][split]
+
+    def houses(self, split: str) -> list[str]:
+        """Scene ids used by a split."""
+        return list(self._split(split)["houses"])
+
+    def _checked(self, split: str, key: str) -> Path:
+        entry = self._split(split)
+        path = self.path / entry[key]
+        if not path.is_file():
+            raise EpisodeError(f"{path}: missing (listed in {self.path / 'benchmark.json'})")
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if digest != entry[f"{key}_sha256"]:
+            raise EpisodeError(f"{path}: content does not match benchmark.json (edited or "
+                               f"corrupted; benchmark files of an id never change)")
+        return path
+
+    def episodes(self, split: str) -> list[Episode]:
+        """All episodes of a split, in file order."""
+        return load_episodes(self._checked(split, "file"))
+
+    def ground_truth(self, split: str) -> dict[str, GroundTruth]:
+        """Ground truth (dense 0.25 m locations) of a split, by episode id."""
+        return load_ground_truth(self._checked(split, "gt_file"))
+
+
+def load_benchmark(path: Path) -> Benchmark:
+    """Read a benchmark folder's manifest."""
+    mpath = Path(path) / "benchmark.json"
+    try:
+        manifest = json.loads(mpath.read_text())
+        bid = manifest["benchmark_id"]
+        for split, entry in manifest["splits"].items():
+            for key in ("file", "gt_file", "file_sha256", "gt_file_sha256", "houses"):
+                if key not in entry:
+                    raise KeyError(f"splits.{split}.{key}")
+    except FileNotFoundError as e:
+        raise EpisodeError(f"{mpath}: missing") from e
+    except json.JSONDecodeError as e:
+        raise EpisodeError(f"{mpath}: not valid JSON ({e})") from e
+    except KeyError as e:
+        raise EpisodeError(f"{mpath}: missing field {e}") from e
+    return Benchmark(benchmark_id=bid, path=Path(path), manifest=manifest)
+
+
+def benchmark_registry() -> Registry[Benchmark]:
+    """Every benchmark folder under :func:`episodes_root`, by id (duplicates are errors)."""
+    reg: Registry[Benchmark] = Registry("benchmark")
+    root = episodes_root()
+    if root.is_dir():
+        for d in sorted(root.iterdir()):
+            if (d / "benchmark.json").is_file():
+                b = load_benchmark(d)
+                reg.register(b.benchmark_id, b)
+    return reg
+
+
+def get_benchmark(name: str) -> Benchmark:
+    """A benchmark by id, or by folder path."""
+    p = Path(name)
+    if (p / "benchmark.json").is_file():
+        return load_benchmark(p)
+    return benchmark_registry().get(name)

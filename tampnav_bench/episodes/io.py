@@ -1,0 +1,206 @@
+"""Read and write VLN-CE episode files and ``{split}_gt.json.gz`` ground truth.
+
+Reading accepts gzip (detected by its magic bytes) or plain JSON and is all-or-nothing: the
+whole file is validated and either every record is returned or an :class:`EpisodeError` is
+raised whose message names the file, the episode id (and index) and the field.
+
+Writing is deterministic: sorted keys, compact separators, UTF-8, and a gzip header with
+mtime 0 and no file name, so the same records give the same bytes (for a given zlib). Files
+are written to a temporary sibling and renamed into place, so a reader never sees half a file.
+A path ending in ``.gz`` is gzip-compressed; any other is written as plain JSON.
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+import json
+import os
+import tempfile
+import zlib
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tampnav_bench.episodes.schema import Episode, GroundTruth
+from tampnav_bench.errors import EpisodeError
+
+_GZIP_MAGIC = b"\x1f\x8b"
+
+#: ``reachable(scene_id, start_xyz_mj, goal_xyz_mj) -> bool`` for :func:`validate_against`.
+Reachable = Callable[[str, np.ndarray, np.ndarray], bool]
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        raw = path.read_bytes()
+    except OSError as e:
+        raise EpisodeError(f"{path}: cannot read ({e.strerror or e})") from None
+    if raw[:2] == _GZIP_MAGIC:
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError, zlib.error) as e:
+            raise EpisodeError(f"{path}: corrupt gzip data ({e})") from None
+    elif path.suffix == ".gz":
+        raise EpisodeError(f"{path}: not a gzip file (name ends in .gz, no gzip header)")
+    try:
+        return json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise EpisodeError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    except json.JSONDecodeError as e:
+        raise EpisodeError(
+            f"{path}: bad JSON at line {e.lineno} column {e.colno}: {e.msg}"
+        ) from None
+
+
+def _dumps(doc: Any, path: Path) -> bytes:
+    try:
+        text = json.dumps(
+            doc, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+        )
+    except (TypeError, ValueError) as e:
+        raise EpisodeError(f"{path}: cannot serialise to JSON ({e})") from None
+    return text.encode("utf-8")
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    if path.suffix == ".gz":
+        buf = io.BytesIO()
+        with gzip.GzipFile(filename="", mode="wb", fileobj=buf, mtime=0, compresslevel=9) as gz:
+            gz.write(data)
+        data = buf.getvalue()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_episode_file(path: str | Path) -> tuple[list[Episode], dict[str, Any]]:
+    """All episodes of a file plus its other top-level keys (e.g. R2R's ``instruction_vocab``)."""
+    path = Path(path)
+    doc = _read_json(path)
+    if not isinstance(doc, dict):
+        raise EpisodeError(
+            f"{path}: top level must be an object with 'episodes', got {type(doc).__name__}"
+        )
+    if "episodes" not in doc:
+        raise EpisodeError(f"{path}: missing top-level key 'episodes' (has {sorted(doc)})")
+    records = doc["episodes"]
+    if not isinstance(records, list):
+        raise EpisodeError(f"{path}: 'episodes' must be a list, got {type(records).__name__}")
+    episodes: list[Episode] = []
+    first_index: dict[str, int] = {}
+    for i, rec in enumerate(records):
+        try:
+            ep = Episode.from_dict(rec, index=i)
+        except EpisodeError as e:
+            raise EpisodeError(f"{path}: {e}") from None
+        if ep.episode_id in first_index:
+            raise EpisodeError(
+                f"{path}: episode {ep.episode_id!r} (index {i}): field 'episode_id': duplicate "
+                f"of index {first_index[ep.episode_id]}"
+            )
+        first_index[ep.episode_id] = i
+        episodes.append(ep)
+    return episodes, {k: v for k, v in doc.items() if k != "episodes"}
+
+
+def load_episodes(path: str | Path) -> list[Episode]:
+    """All episodes of a VLN-CE file (``.json.gz`` or ``.json``), in file order."""
+    return load_episode_file(path)[0]
+
+
+def write_episodes(
+    path: str | Path, episodes: Iterable[Episode], extra: Mapping[str, Any] | None = None
+) -> None:
+    """Write ``{"episodes": [...], **extra}`` deterministically (see the module docstring)."""
+    path = Path(path)
+    extra = dict(extra or {})
+    if "episodes" in extra:
+        raise EpisodeError(f"{path}: 'extra' must not contain the key 'episodes'")
+    records = []
+    seen: dict[str, int] = {}
+    for i, ep in enumerate(episodes):
+        if not isinstance(ep, Episode):
+            raise EpisodeError(f"{path}: episode index {i}: expected an Episode, got {ep!r:.80}")
+        if ep.episode_id in seen:
+            raise EpisodeError(
+                f"{path}: episode {ep.episode_id!r} (index {i}): field 'episode_id': duplicate "
+                f"of index {seen[ep.episode_id]}"
+            )
+        seen[ep.episode_id] = i
+        records.append(ep.to_dict())
+    _write_bytes(path, _dumps({**extra, "episodes": records}, path))
+
+
+def load_ground_truth(path: str | Path) -> dict[str, GroundTruth]:
+    """A ``{split}_gt.json.gz`` file: expert trajectories keyed by episode id (a string)."""
+    path = Path(path)
+    doc = _read_json(path)
+    if not isinstance(doc, dict):
+        raise EpisodeError(
+            f"{path}: top level must be an object keyed by episode id, got {type(doc).__name__}"
+        )
+    out: dict[str, GroundTruth] = {}
+    for eid, rec in doc.items():
+        try:
+            out[eid] = GroundTruth.from_dict(rec, eid)
+        except EpisodeError as e:
+            raise EpisodeError(f"{path}: {e}") from None
+    return out
+
+
+def write_ground_truth(path: str | Path, gt: Mapping[str | int, GroundTruth]) -> None:
+    """Write ground truth keyed by ``str(episode_id)``, deterministically."""
+    path = Path(path)
+    doc: dict[str, Any] = {}
+    for eid, rec in gt.items():
+        key = str(eid)
+        if not isinstance(rec, GroundTruth):
+            raise EpisodeError(f"{path}: episode {key!r}: expected a GroundTruth, got {rec!r:.80}")
+        if key in doc:
+            raise EpisodeError(f"{path}: episode {key!r}: field 'episode_id': duplicate key")
+        doc[key] = rec.to_dict()
+    _write_bytes(path, _dumps(doc, path))
+
+
+def validate_against(
+    episodes: Iterable[Episode],
+    known_scenes: set[str],
+    reachable: Reachable | None = None,
+    source: str | Path | None = None,
+) -> None:
+    """Check episodes against the scenes on disk; raise one EpisodeError listing every problem.
+
+    A scene is known if its full ``scene_id`` or its ``scene_name`` (file stem) is in
+    ``known_scenes``. If ``reachable`` is given, it is called as
+    ``reachable(scene_id, start_xyz_mj, goal_xyz_mj)`` for every goal of every episode of a
+    known scene (MuJoCo frame) and must return True. ``source`` (the file) prefixes messages.
+    """
+    where = f"{source}: " if source is not None else ""
+    problems: list[str] = []
+    for i, ep in enumerate(episodes):
+        who = f"{where}episode {ep.episode_id!r} (index {i})"
+        if ep.scene_id not in known_scenes and ep.scene_name not in known_scenes:
+            problems.append(f"{who}: field 'scene_id': unknown scene {ep.scene_id!r}")
+            continue
+        if reachable is None:
+            continue
+        start = ep.start_xyz_mj
+        for j, goal in enumerate(ep.goals_xyz_mj):
+            if not reachable(ep.scene_id, start, goal):
+                problems.append(
+                    f"{who}: field 'goals[{j}].position': goal {goal.tolist()} (MuJoCo frame) "
+                    f"not reachable from start {start.tolist()}"
+                )
+    if problems:
+        shown = problems[:20]
+        more = f"\n... and {len(problems) - 20} more" if len(problems) > 20 else ""
+        raise EpisodeError(f"{len(problems)} invalid episode(s):\n" + "\n".join(shown) + more)

@@ -1,0 +1,102 @@
+"""The run configuration: one frozen dataclass, resolved once and written next to the results."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+#: Bump when the episode loop changes results (ordering of calls, defaults, stop handling).
+HARNESS_VERSION = "harness-v1"
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that determines a run's results."""
+
+    policy: str = "oracle"
+    """Registered policy name or ``package.module:Class``."""
+    policy_kwargs: dict[str, Any] = field(default_factory=dict)
+    benchmark: str = "r2r-proc-v1"
+    split: str = "val_unseen"
+    limit: int | None = None
+    """Run only the first N episodes of the split (in file order)."""
+    episodes: tuple[str, ...] = ()
+    """Run only these episode ids."""
+    seed: int = 0
+    workers: int = 1
+    rig: str = "paper"
+    max_decisions: int = 50
+    """High-level decisions per episode (pointing policies; TAMP-Nav averages ~9)."""
+    max_atomic_steps: int = 500
+    """Atomic-action budget per episode (VLN-CE's 500 steps); a run ends at either limit."""
+    step_timeout: float = 60.0
+    """Wall-clock seconds a policy may take for one decision before the episode fails."""
+    depth_noise_sigma: float = 0.0
+    """Multiplicative noise on the selected pixel's depth, d·ε with ε ~ N(1, σ²) (paper §4)."""
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready dict of every field."""
+        d = asdict(self)
+        d["episodes"] = list(self.episodes)
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> RunConfig:
+        """Inverse of :meth:`to_json`; unknown keys are an error (no silent typos)."""
+        names = {f.name for f in fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise ValueError(f"unknown run config field(s): {sorted(unknown)}")
+        d = dict(d)
+        if "episodes" in d:
+            d["episodes"] = tuple(d["episodes"])
+        return cls(**d)
+
+    def result_key(self) -> dict[str, Any]:
+        """The fields that must match for a resumed run to append to existing results."""
+        d = self.to_json()
+        for k in ("workers", "limit", "episodes"):
+            d.pop(k)
+        return d
+
+
+def episode_seed(run_seed: int, episode_id: str) -> int:
+    """One seed per episode, derived from the run seed and the episode id (not its order)."""
+    digest = hashlib.sha256(f"{run_seed}:{episode_id}".encode()).digest()
+    return int.from_bytes(digest[:8], "little") & 0x7FFF_FFFF_FFFF_FFFF
+
+
+def episode_rngs(run_seed: int, episode_id: str) -> tuple[int, np.random.Generator]:
+    """The policy's seed and the harness's own generator (depth noise), independent streams."""
+    ss = np.random.SeedSequence(episode_seed(run_seed, episode_id))
+    policy_ss, noise_ss = ss.spawn(2)
+    return int(policy_ss.generate_state(1, np.uint64)[0] & 0x7FFF_FFFF), np.random.default_rng(
+        noise_ss
+    )
+
+
+def environment_versions() -> dict[str, str]:
+    """Versions of everything that can change results, for ``config.json``."""
+    import gymnasium
+    import mujoco
+
+    import tampnav_bench
+
+    return {
+        "tampnav_bench": tampnav_bench.__version__,
+        "harness": HARNESS_VERSION,
+        "mujoco": mujoco.__version__,
+        "gymnasium": gymnasium.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
+
+
+def dumps(d: Any) -> str:
+    """Canonical JSON (sorted keys) for config and records."""
+    return json.dumps(d, sort_keys=True, separators=(",", ":"), allow_nan=True)

@@ -1,0 +1,135 @@
+"""``run``: score a policy on a benchmark split, incrementally, resumably, in parallel.
+
+Flow: resolve the split's episodes → build any missing houses (in this process, with
+progress, before workers start) → write ``config.json`` (or check it when resuming) → skip
+episodes already in ``episodes.jsonl`` → run the rest on the executor, appending each record
+as it finishes → aggregate all records into ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tampnav_bench.errors import EpisodeError
+from tampnav_bench.harness.config import RunConfig, environment_versions
+from tampnav_bench.harness.episode import EpisodeJob, EpisodeRunner
+from tampnav_bench.harness.executor import make_executor
+from tampnav_bench.harness.results import RunDir
+
+
+@dataclass(frozen=True)
+class WorkerFactory:
+    """Picklable recipe for a worker process: builds the policy and the episode runner."""
+
+    cfg: RunConfig
+
+    def __call__(self) -> EpisodeRunner:
+        """A fresh runner (one per process)."""
+        import os
+
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        from tampnav_bench.policies.registry import policy_class
+
+        cls = policy_class(self.cfg.policy)
+        kwargs = dict(self.cfg.policy_kwargs)
+        return EpisodeRunner(self.cfg, lambda: cls(**kwargs))
+
+
+def select_jobs(cfg: RunConfig) -> tuple[list[EpisodeJob], dict[str, Any]]:
+    """The episodes a config asks for, as jobs, and a description of the benchmark."""
+    import numpy as np
+
+    from tampnav_bench.episodes.benchmarks import get_benchmark
+
+    bench = get_benchmark(cfg.benchmark)
+    episodes = bench.episodes(cfg.split)
+    gt = bench.ground_truth(cfg.split)
+    if cfg.episodes:
+        by_id = {e.episode_id: e for e in episodes}
+        missing = [i for i in cfg.episodes if i not in by_id]
+        if missing:
+            raise EpisodeError(f"--episodes: ids not in {cfg.benchmark}/{cfg.split}: "
+                               f"{missing[:10]}{' …' if len(missing) > 10 else ''}")
+        episodes = [by_id[i] for i in cfg.episodes]
+    if cfg.limit is not None:
+        episodes = episodes[: cfg.limit]
+    jobs = [
+        EpisodeJob(episode=e, split=cfg.split,
+                   reference_dense=(np.asarray(gt[e.episode_id].locations_mj)
+                                    if e.episode_id in gt else None))
+        for e in episodes
+    ]
+    desc = {"benchmark": {"id": bench.benchmark_id, "style": bench.style,
+                          "manifest_version": bench.manifest.get("version"),
+                          "split_sha256": bench.manifest["splits"][cfg.split]["file_sha256"]}}
+    return jobs, desc
+
+
+def ensure_scenes(scene_ids: list[str], progress: bool = True) -> None:
+    """Build every scene the jobs need that is not on disk yet (shows progress)."""
+    from tqdm import tqdm
+
+    from tampnav_bench.scenes.scene import get_scene, scene_path
+
+    missing = sorted({s for s in scene_ids if scene_path(s) is None})
+    for sid in tqdm(missing, desc="building houses", disable=not progress or not missing,
+                    unit="house"):
+        get_scene(sid)
+
+
+def run(cfg: RunConfig, out: Path, *, progress: bool = True) -> dict[str, Any]:
+    """Run (or resume) ``cfg`` into ``out``; returns the summary."""
+    from tqdm import tqdm
+
+    from tampnav_bench.harness.summary import summarize
+    from tampnav_bench.policies.registry import policy_class
+
+    cls = policy_class(cfg.policy)
+    jobs, desc = select_jobs(cfg)
+    rundir = RunDir(out)
+    resolved = {
+        **desc,
+        "versions": environment_versions(),
+        "policy": {"name": cfg.policy, "class": f"{cls.__module__}:{cls.__qualname__}",
+                   "requires": sorted(cls.requires),
+                   "version": getattr(cls, "version", None),
+                   "config": _policy_config(cls, cfg.policy_kwargs)},
+        "command": " ".join(sys.argv),
+    }
+    rundir.prepare(cfg, resolved)
+    done = rundir.finished()
+    wanted = {j.episode.episode_id for j in jobs}
+    todo = [j for j in jobs if j.episode.episode_id not in done]
+    todo.sort(key=lambda j: (j.episode.scene_id, j.episode.episode_id))
+    ensure_scenes([j.episode.scene_id for j in todo], progress)
+    records = [r for k, r in done.items() if k in wanted]
+    n_success = sum(bool(r["metrics"].get("success")) for r in records)
+    bar = tqdm(total=len(jobs), initial=len(records), desc=f"{cfg.policy} {cfg.split}",
+               unit="ep", disable=not progress, dynamic_ncols=True)
+    t0 = time.perf_counter()
+    try:
+        for rec in make_executor(cfg.workers).run(WorkerFactory(cfg), todo):
+            rundir.append(rec)
+            records.append(rec)
+            n_success += bool(rec["metrics"].get("success"))
+            bar.update(1)
+            bar.set_postfix(SR=f"{n_success / len(records):.3f}",
+                            failed=sum(r["error"] is not None for r in records))
+    finally:
+        bar.close()
+    summary = summarize(records, cfg)
+    summary["wall_time_this_invocation"] = round(time.perf_counter() - t0, 2)
+    summary["episodes_expected"] = len(jobs)
+    rundir.write_summary(summary)
+    return summary
+
+
+def _policy_config(cls: type, kwargs: dict[str, Any]) -> dict[str, Any]:
+    describe = getattr(cls, "describe_config", None)
+    if callable(describe):
+        return describe(**kwargs)
+    return dict(kwargs)

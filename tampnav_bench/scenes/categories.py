@@ -1,0 +1,37 @@
+"""Semantic class ids for segmentation: structure classes first, then object categories.
+
+The list is versioned: ids are part of recorded results, so adding or reordering classes
+bumps ``SEMANTIC_CLASSES_VERSION``. Id 0 is background / unknown.
+"""
+
+from __future__ import annotations
+
+SEMANTIC_CLASSES_VERSION = "semantic-classes-v1"
+
+STRUCTURE_CLASSES = ("wall", "floor", "ceiling")
+
+OBJECT_CLASSES = (
+    "armchair", "bathtub", "bed", "bookshelf", "chair", "coat_rack", "coffee_table", "desk",
+    "dining_table", "dresser", "fridge", "kitchen_counter", "lamp", "nightstand",
+    "office_chair", "plant", "rug", "shoe_rack", "shower", "sink", "sofa", "stove", "toilet",
+    "tv", "tv_stand", "wardrobe", "washing_machine", "dryer", "shelf", "cabinet", "bench",
+    "mirror", "painting", "side_table", "laundry_basket", "microwave", "oven", "dishwasher",
+    "towel_rack", "trash_can", "vase", "clock", "piano", "storage_box",
+)  # fmt: skip
+
+SEMANTIC_CLASSES = ("background", *STRUCTURE_CLASSES, *OBJECT_CLASSES)
+_IDS = {name: i for i, name in enumerate(SEMANTIC_CLASSES)}
+
+
+def class_id(name: str) -> int:
+    """Id of a semantic class; unknown names are an error (a new category needs a new id)."""
+    try:
+        return _IDS[name]
+    except KeyError:
+        import difflib
+
+        close = difflib.get_close_matches(name, SEMANTIC_CLASSES, n=2)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise KeyError(
+            f"semantic class {name!r} is not in {SEMANTIC_CLASSES_VERSION}{hint}"
+        ) from None

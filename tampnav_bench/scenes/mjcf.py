@@ -1,0 +1,340 @@
+"""HouseSpec → MuJoCo scene folder (MJCF, meshes, textures).
+
+Visual and collision geometry are separate (see the group table in ``sim/agent.py``):
+
+* structure visuals: per room one merged, textured mesh each for walls, floor and ceiling;
+* furniture visuals: merged per colour for RGB (few draw calls) and once more per instance
+  (semantic pass only, so segmentation knows instances);
+* collision: boxes for walls, floors and box parts, cylinders for cylinder parts, CoACD
+  convex pieces for mesh parts (cached by mesh hash).
+
+The static scene ``model.xml`` contains no agent: the simulator inserts the agent body and
+its camera rig when it loads a scene, so one scene serves every rig.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from tampnav_bench.scenes import meshes as mh
+from tampnav_bench.scenes.spec import HouseSpec, ObjectInstance, Room, Wall
+from tampnav_bench.sim.agent import (
+    GROUP_COLLISION,
+    GROUP_FURNITURE_INSTANCE,
+    GROUP_FURNITURE_MERGED,
+    GROUP_STRUCTURE,
+)
+
+BUILDER_VERSION = "mjcf-v1"
+#: The model's statistic extent is pinned so znear/zfar mean fixed metric distances.
+STAT_EXTENT = 10.0
+ZNEAR_M = 0.02
+ZFAR_M = 200.0
+SLAB = 0.01  # thickness of floor/ceiling visual slabs
+LINTEL_Z = 2.1  # underside of the wall above a doorway
+TEXTURE_PX = 128
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.5f}".rstrip("0").rstrip(".") if x != 0 else "0"
+
+
+def _vec(v: tuple[float, ...] | np.ndarray) -> str:
+    return " ".join(_fmt(float(a)) for a in v)
+
+
+def _rgba_key(rgba: tuple[float, ...]) -> str:
+    return "".join(f"{round(c * 255):02x}" for c in rgba)
+
+
+def _point_in_polygon(p: np.ndarray, poly: tuple[tuple[float, float], ...]) -> bool:
+    x, y = p
+    inside = False
+    n = len(poly)
+    for i in range(n):
+        (x0, y0), (x1, y1) = poly[i], poly[(i + 1) % n]
+        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+            inside = not inside
+    return inside
+
+
+def _room_at(spec: HouseSpec, p: np.ndarray) -> Room | None:
+    for r in spec.rooms:
+        if _point_in_polygon(p, r.polygon):
+            return r
+    return None
+
+
+def _touches_other_wall(spec: HouseSpec, w: Wall, p: np.ndarray) -> bool:
+    """True when endpoint ``p`` of ``w`` lies on another wall (a corner or T, not a door jamb)."""
+    for o in spec.walls:
+        if o is w:
+            continue
+        a, b = np.array(o.p0), np.array(o.p1)
+        ab = b - a
+        t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0)
+        if np.linalg.norm(a + t * ab - p) < 1e-3:
+            return True
+    return False
+
+
+class _Structure:
+    """Per-room mesh builders for walls, floor and ceiling."""
+
+    def __init__(self, spec: HouseSpec) -> None:
+        self.spec = spec
+        self.walls = {r.name: mh.MeshBuilder() for r in spec.rooms}
+        self.floors = {r.name: mh.MeshBuilder() for r in spec.rooms}
+        self.ceilings = {r.name: mh.MeshBuilder() for r in spec.rooms}
+        self.tiles = {m.name: m.tile for m in spec.materials}
+
+    def add_room_slabs(self, room: Room) -> None:
+        xy = np.array(room.polygon)
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        h = self.spec.wall_height
+        for builder, z0, mat in (
+            (self.floors[room.name], -SLAB, room.floor_material),
+            (self.ceilings[room.name], h, room.ceiling_material),
+        ):
+            v = mh.box_corners(np.array([lo[0], lo[1], z0]), np.array([hi[0], hi[1], z0 + SLAB]))
+            builder.add(v, mh.BOX_FACES, mh.floor_uv(v, self.tiles[mat]))
+
+    def add_wall_side(
+        self, room: Room, p0: np.ndarray, p1: np.ndarray, normal: np.ndarray, half_t: float,
+        z0: float, z1: float, extend: tuple[float, float],
+    ) -> None:
+        """A slab on the ``normal`` side of the segment p0–p1, textured with the room's wall."""
+        d = (p1 - p0) / np.linalg.norm(p1 - p0)
+        a, b = p0 - d * extend[0], p1 + d * extend[1]
+        quad = [a, b, b + normal * half_t, a + normal * half_t]
+        base = np.array([[q[0], q[1], z0] for q in quad])
+        top = base.copy()
+        top[:, 2] = z1
+        v = np.vstack([base, top])
+        tile = self.tiles[room.wall_material]
+        self.walls[room.name].add(v, _oriented_faces(v), mh.slab_uv(v, d, tile))
+
+
+def _oriented_faces(v: np.ndarray) -> np.ndarray:
+    """BOX_FACES, flipped if the corner order is mirrored (so normals point outwards)."""
+    e1, e2, e3 = v[1] - v[0], v[3] - v[0], v[4] - v[0]
+    return mh.BOX_FACES if np.dot(np.cross(e1, e2), e3) > 0 else mh.BOX_FACES[:, ::-1]
+
+
+def _structure_meshes(spec: HouseSpec) -> _Structure:
+    s = _Structure(spec)
+    for room in spec.rooms:
+        s.add_room_slabs(room)
+    h = spec.wall_height
+    for w in spec.walls:
+        p0, p1 = np.array(w.p0, dtype=float), np.array(w.p1, dtype=float)
+        length = np.linalg.norm(p1 - p0)
+        if length < 1e-6:
+            continue
+        d = (p1 - p0) / length
+        n = np.array([-d[1], d[0]])
+        half_t = w.thickness / 2
+        ext = tuple(half_t if _touches_other_wall(spec, w, p) else 0.0 for p in (p0, p1))
+        mid = (p0 + p1) / 2
+        for side in (n, -n):
+            room = _room_at(spec, mid + side * (half_t + 0.05))
+            if room is not None:
+                s.add_wall_side(room, p0, p1, side, half_t, 0.0, h, ext)  # type: ignore[arg-type]
+    for door in spec.doors:
+        c = np.array(door.position, dtype=float)
+        along = np.array([1.0, 0.0]) if door.axis == "x" else np.array([0.0, 1.0])
+        n = np.array([-along[1], along[0]])
+        p0, p1 = c - along * door.width / 2, c + along * door.width / 2
+        for side in (n, -n):
+            room = _room_at(spec, c + side * 0.15)
+            if room is not None:
+                s.add_wall_side(room, p0, p1, side, 0.05, LINTEL_Z, h, (0.0, 0.0))
+    return s
+
+
+def _part_world(obj: ObjectInstance, part_pos: tuple[float, ...]) -> np.ndarray:
+    return mh.rot_z(obj.yaw) @ np.asarray(part_pos, dtype=float) + np.asarray(obj.pos, dtype=float)
+
+
+def _part_mesh(obj: ObjectInstance, part, assets_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    centre = _part_world(obj, part.pos)
+    if part.shape == "box":
+        return mh.box_mesh(np.array(part.size), centre, obj.yaw + part.yaw)
+    if part.shape == "cylinder":
+        return mh.cylinder_mesh(part.size[0], part.size[1], centre)
+    if part.shape == "mesh":
+        import trimesh
+
+        m = trimesh.load(assets_dir / "meshes" / part.mesh, force="mesh", process=False)
+        v = np.asarray(m.vertices) * np.asarray(part.size)
+        return v @ mh.rot_z(obj.yaw + part.yaw).T + centre, np.asarray(m.faces)
+    raise ValueError(f"object {obj.instance_id}: unknown part shape {part.shape!r}")
+
+
+def write_scene_mjcf(spec: HouseSpec, out_dir: Path) -> tuple[HouseSpec, dict[str, str]]:
+    """Write ``model.xml`` and ``assets/`` for ``spec`` into ``out_dir``.
+
+    Returns the spec with each object's ``geoms`` filled in, and the map of geom name →
+    semantic role (``wall``/``floor``/``ceiling``/``object:<id>``).
+    """
+    from dataclasses import replace
+
+    from tampnav_bench.scenes import collision
+    from tampnav_bench.scenes.procgen.textures import render_texture
+
+    out_dir = Path(out_dir)
+    tex_dir, mesh_dir = out_dir / "assets" / "textures", out_dir / "assets" / "meshes"
+    tex_dir.mkdir(parents=True, exist_ok=True)
+    mesh_dir.mkdir(parents=True, exist_ok=True)
+
+    asset_xml: list[str] = []
+    geom_xml: list[str] = []
+    roles: dict[str, str] = {}
+
+    used = {r.floor_material for r in spec.rooms} | {r.wall_material for r in spec.rooms}
+    used |= {r.ceiling_material for r in spec.rooms}
+    for mat in spec.materials:
+        if mat.name not in used:
+            continue
+        render_texture(mat, TEXTURE_PX).save(tex_dir / f"{mat.name}.png", optimize=False)
+        asset_xml.append(f'<texture name="tex_{mat.name}" type="2d" file="{mat.name}.png"/>')
+        # Ceilings face away from every light; a little emission keeps them from going grey.
+        glow = ' emission="0.6"' if mat.name.startswith("ceiling") else ""
+        asset_xml.append(
+            f'<material name="mat_{mat.name}" texture="tex_{mat.name}" specular="0.05" '
+            f'shininess="0.1"{glow}/>'
+        )
+
+    structure = _structure_meshes(spec)
+    for room in spec.rooms:
+        for kind, builder, mat in (
+            ("walls", structure.walls[room.name], room.wall_material),
+            ("floor", structure.floors[room.name], room.floor_material),
+            ("ceiling", structure.ceilings[room.name], room.ceiling_material),
+        ):
+            if builder.empty:
+                continue
+            name = f"room_{room.name}_{kind}"
+            (mesh_dir / f"{name}.obj").write_text(builder.to_obj(with_uv=True))
+            asset_xml.append(f'<mesh name="{name}" file="{name}.obj"/>')
+            geom_xml.append(
+                f'<geom name="{name}" type="mesh" mesh="{name}" material="mat_{mat}" '
+                f'group="{GROUP_STRUCTURE}" contype="0" conaffinity="0"/>'
+            )
+            roles[name] = "wall" if kind == "walls" else kind
+
+    # Collision: floors (support, never touched by the agent), walls, lintels.
+    for room in spec.rooms:
+        xy = np.array(room.polygon)
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        c, half = (lo + hi) / 2, (hi - lo) / 2
+        geom_xml.append(
+            f'<geom name="col_floor_{room.name}" type="box" size="{_vec((*half, 0.05))}" '
+            f'pos="{_vec((*c, -0.05))}" group="{GROUP_COLLISION}" contype="4" conaffinity="0"/>'
+        )
+    for i, w in enumerate(spec.walls):
+        p0, p1 = np.array(w.p0, dtype=float), np.array(w.p1, dtype=float)
+        length = float(np.linalg.norm(p1 - p0))
+        if length < 1e-6:
+            continue
+        c = (p0 + p1) / 2
+        yaw = math.atan2(p1[1] - p0[1], p1[0] - p0[0])
+        geom_xml.append(
+            f'<geom name="col_wall_{i}" type="box" '
+            f'size="{_vec((length / 2 + w.thickness / 2, w.thickness / 2, w.height / 2))}" '
+            f'pos="{_vec((*c, w.height / 2))}" euler="0 0 {_fmt(yaw)}" '
+            f'group="{GROUP_COLLISION}" contype="1" conaffinity="0"/>'
+        )
+
+    merged: dict[str, mh.MeshBuilder] = {}
+    merged_rgba: dict[str, tuple[float, ...]] = {}
+    out_objects = []
+    for obj in spec.objects:
+        inst = mh.MeshBuilder()
+        names: list[str] = []
+        for k, part in enumerate(obj.parts):
+            v, f = _part_mesh(obj, part, out_dir / "assets")
+            inst.add(v, f)
+            key = _rgba_key(part.rgba)
+            merged.setdefault(key, mh.MeshBuilder()).add(v, f)
+            merged_rgba[key] = part.rgba
+            if not part.collide:
+                continue
+            centre = _part_world(obj, part.pos)
+            cname = f"inst_{obj.instance_id}_col_{k}"
+            common = f'group="{GROUP_COLLISION}" contype="1" conaffinity="0"'
+            if part.shape == "box":
+                geom_xml.append(
+                    f'<geom name="{cname}" type="box" size="{_vec(part.size)}" '
+                    f'pos="{_vec(centre)}" euler="0 0 {_fmt(obj.yaw + part.yaw)}" {common}/>'
+                )
+                names.append(cname)
+            elif part.shape == "cylinder":
+                geom_xml.append(
+                    f'<geom name="{cname}" type="cylinder" size="{_vec(part.size[:2])}" '
+                    f'pos="{_vec(centre)}" {common}/>'
+                )
+                names.append(cname)
+            else:
+                for j, hull in enumerate(collision.convex_pieces(v, f)):
+                    hname = f"{cname}_{j}"
+                    hb = mh.MeshBuilder()
+                    hb.add(hull[0], hull[1])
+                    (mesh_dir / f"{hname}.obj").write_text(hb.to_obj(with_uv=False))
+                    asset_xml.append(f'<mesh name="{hname}" file="{hname}.obj"/>')
+                    geom_xml.append(f'<geom name="{hname}" type="mesh" mesh="{hname}" {common}/>')
+                    names.append(hname)
+        vname = f"inst_{obj.instance_id}_vis"
+        (mesh_dir / f"{vname}.obj").write_text(inst.to_obj(with_uv=False))
+        asset_xml.append(f'<mesh name="{vname}" file="{vname}.obj"/>')
+        geom_xml.append(
+            f'<geom name="{vname}" type="mesh" mesh="{vname}" rgba="0.5 0.5 0.5 1" '
+            f'group="{GROUP_FURNITURE_INSTANCE}" contype="0" conaffinity="0"/>'
+        )
+        roles[vname] = f"object:{obj.instance_id}"
+        out_objects.append(replace(obj, geoms=(vname, *names)))
+
+    for key in sorted(merged):
+        name = f"furn_{key}"
+        (mesh_dir / f"{name}.obj").write_text(merged[key].to_obj(with_uv=False))
+        asset_xml.append(f'<mesh name="{name}" file="{name}.obj"/>')
+        geom_xml.append(
+            f'<geom name="{name}" type="mesh" mesh="{name}" rgba="{_vec(merged_rgba[key])}" '
+            f'group="{GROUP_FURNITURE_MERGED}" contype="0" conaffinity="0"/>'
+        )
+
+    (lo_x, lo_y), (hi_x, hi_y) = spec.bounds
+    cx, cy = (lo_x + hi_x) / 2, (lo_y + hi_y) / 2
+    lights = [
+        f'<light name="sun" directional="true" pos="{_vec((cx, cy, 10))}" dir="0.3 0.2 -1" '
+        f'diffuse="0.45 0.45 0.42" specular="0 0 0" castshadow="false"/>'
+    ]
+    lights.append(
+        f'<light name="fill" directional="true" pos="{_vec((cx, cy, 10))}" dir="-0.4 -0.3 -1" '
+        f'diffuse="0.2 0.2 0.2" specular="0 0 0" castshadow="false"/>'
+    )
+    xml = f"""<mujoco model="{spec.scene_id}">
+<!-- Generated by tampnav-bench {BUILDER_VERSION} from {spec.generator} seed={spec.seed}
+     size={spec.size}. Static scene only: the simulator inserts the agent. -->
+<compiler angle="radian" meshdir="assets/meshes" texturedir="assets/textures"/>
+<option timestep="0.01" integrator="implicitfast" gravity="0 0 -9.81"/>
+<statistic extent="{STAT_EXTENT}" center="{_vec((cx, cy, 1.0))}"/>
+<visual>
+  <map znear="{ZNEAR_M / STAT_EXTENT}" zfar="{ZFAR_M / STAT_EXTENT}"/>
+  <headlight ambient="0.35 0.35 0.35" diffuse="0.35 0.35 0.35" specular="0 0 0"/>
+  <quality shadowsize="2048"/>
+</visual>
+<asset>
+{chr(10).join(asset_xml)}
+</asset>
+<worldbody>
+{chr(10).join(lights)}
+{chr(10).join(geom_xml)}
+</worldbody>
+</mujoco>
+"""
+    (out_dir / "model.xml").write_text(xml)
+    return replace(spec, objects=tuple(out_objects)), roles

@@ -1,0 +1,208 @@
+"""Scene folders: build, validate, load, cache.
+
+A scene folder holds everything needed to simulate a house without regenerating it::
+
+    <scene_id>/
+      scene.json          manifest: format, ids, versions, sha256 of every other file
+      model.xml           static MuJoCo scene (no agent)
+      assets/textures/    procedural PNG textures
+      assets/meshes/      OBJ meshes (merged visuals, per-instance visuals, convex pieces)
+      semantics.json      rooms, doors, objects (with their geoms), geom roles
+      navmap_r0.100.npz   navigability map for the default agent radius
+
+``load_scene`` checks the manifest's hashes, so a truncated or edited file is reported by
+name instead of surfacing later as a strange MuJoCo error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tampnav_bench.errors import SceneError
+from tampnav_bench.paths import cache_dir, committed_scenes_dir
+from tampnav_bench.scenes.spec import HouseSpec, write_json
+from tampnav_bench.sim.agent import AgentSpec
+
+SCENE_FORMAT = "tampnav-scene-v1"
+_GENERATED_ID = re.compile(r"^(?P<gen>house-gen-v\d+)-(?P<size>[a-z]+)-s(?P<seed>\d+)$")
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def navmap_filename(agent: AgentSpec) -> str:
+    """File name of the navigability map for an agent radius."""
+    return f"navmap_r{agent.radius:.3f}.npz"
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A loaded scene folder: its id, location, semantics and geom roles."""
+
+    scene_id: str
+    path: Path
+    spec: HouseSpec
+    roles: dict[str, str]
+    manifest: dict[str, Any] = field(repr=False)
+
+    @property
+    def model_path(self) -> Path:
+        """The static MJCF file."""
+        return self.path / "model.xml"
+
+    def model_xml(self) -> str:
+        """Static scene MJCF with asset directories made absolute (so it can be composed)."""
+        xml = self.model_path.read_text()
+        assets = (self.path / "assets").resolve().as_posix()
+        return xml.replace('meshdir="assets/', f'meshdir="{assets}/').replace(
+            'texturedir="assets/', f'texturedir="{assets}/'
+        )
+
+    def navmap(self, agent: AgentSpec | None = None, model: Any = None):
+        """The navigability map for ``agent`` (stored one, or computed from the model)."""
+        from tampnav_bench.sim.navmap import NavMap
+
+        agent = agent or AgentSpec()
+        stored = self.path / navmap_filename(agent)
+        if stored.exists():
+            return NavMap.load(stored)
+        if model is None:
+            import mujoco
+
+            model = mujoco.MjModel.from_xml_string(self.model_xml())
+        return NavMap.from_model(model, agent)
+
+
+def build_scene(
+    spec: HouseSpec, out_dir: Path, agent: AgentSpec | None = None, *, overwrite: bool = False
+) -> Path:
+    """Write the full scene folder for ``spec`` at ``out_dir`` (atomically) and return it.
+
+    The folder is assembled in a temporary sibling and renamed into place, so concurrent
+    builders (parallel workers) never see a half-written scene; the first one wins.
+    """
+    import mujoco
+
+    from tampnav_bench.scenes.mjcf import BUILDER_VERSION, write_scene_mjcf
+    from tampnav_bench.sim.navmap import NavMap
+
+    agent = agent or AgentSpec()
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    try:
+        filled, roles = write_scene_mjcf(spec, tmp)
+        sem = filled.to_json()
+        sem["geom_roles"] = roles
+        write_json(tmp / "semantics.json", sem)
+        model = mujoco.MjModel.from_xml_path(str(tmp / "model.xml"))
+        NavMap.from_model(model, agent).save(tmp / navmap_filename(agent))
+        files = sorted(p for p in tmp.rglob("*") if p.is_file())
+        manifest = {
+            "format": SCENE_FORMAT,
+            "scene_id": spec.scene_id,
+            "generator": spec.generator,
+            "seed": spec.seed,
+            "size": spec.size,
+            "builder": BUILDER_VERSION,
+            "mujoco": mujoco.__version__,
+            "files": {p.relative_to(tmp).as_posix(): _sha256(p) for p in files},
+        }
+        write_json(tmp / "scene.json", manifest)
+        if overwrite and out_dir.exists():
+            shutil.rmtree(out_dir)
+        try:
+            tmp.rename(out_dir)
+        except OSError:
+            if not (out_dir / "scene.json").is_file():
+                raise
+            shutil.rmtree(tmp)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out_dir
+
+
+def load_scene(path: Path, *, verify: bool = True) -> Scene:
+    """Load and validate a scene folder; every problem is a SceneError naming the file."""
+    path = Path(path)
+    manifest_path = path / "scene.json"
+    if not path.is_dir():
+        raise SceneError(f"scene folder {path} does not exist")
+    if not manifest_path.is_file():
+        raise SceneError(f"{manifest_path}: missing scene manifest (not a scene folder?)")
+    try:
+        manifest = json.loads(manifest_path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise SceneError(f"{manifest_path}: not valid JSON ({e})") from e
+    if manifest.get("format") != SCENE_FORMAT:
+        raise SceneError(
+            f"{manifest_path}: field 'format' is {manifest.get('format')!r}, "
+            f"expected {SCENE_FORMAT!r}"
+        )
+    files = manifest.get("files")
+    if not isinstance(files, dict) or "model.xml" not in files:
+        raise SceneError(f"{manifest_path}: field 'files' missing or lacks model.xml")
+    if verify:
+        for rel, digest in files.items():
+            f = path / rel
+            if not f.is_file():
+                raise SceneError(f"{f}: listed in scene.json but missing")
+            if _sha256(f) != digest:
+                raise SceneError(f"{f}: content does not match scene.json (corrupted or edited)")
+    sem_path = path / "semantics.json"
+    try:
+        sem = json.loads(sem_path.read_text())
+        spec = HouseSpec.from_json(sem)
+        roles = dict(sem["geom_roles"])
+    except FileNotFoundError as e:
+        raise SceneError(f"{sem_path}: missing") from e
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise SceneError(f"{sem_path}: not valid JSON ({e})") from e
+    except (KeyError, TypeError, ValueError) as e:
+        raise SceneError(f"{sem_path}: malformed semantics ({type(e).__name__}: {e})") from e
+    return Scene(scene_id=manifest["scene_id"], path=path, spec=spec, roles=roles,
+                 manifest=manifest)
+
+
+def scene_path(scene_id: str) -> Path | None:
+    """Where a scene id already exists on disk (committed scenes first, then the cache)."""
+    for root in (committed_scenes_dir(), cache_dir() / "scenes"):
+        p = root / scene_id
+        if (p / "scene.json").is_file():
+            return p
+    return None
+
+
+def get_scene(name: str | Path, *, build: bool = True) -> Scene:
+    """Resolve a scene by folder path or id; generated ids are built into the cache if absent."""
+    p = Path(name)
+    if p.is_dir() or "/" in str(name) or str(name).startswith("."):
+        return load_scene(p)
+    found = scene_path(str(name))
+    if found is not None:
+        return load_scene(found)
+    m = _GENERATED_ID.match(str(name))
+    if m is None:
+        raise SceneError(
+            f"unknown scene {name!r}: not a folder, not in {committed_scenes_dir()} or the "
+            f"cache, and not a generated id like 'house-gen-v1-medium-s0042'"
+        )
+    if not build:
+        raise SceneError(f"scene {name!r} is not built yet (cache: {cache_dir() / 'scenes'})")
+    from tampnav_bench.scenes.procgen import GENERATOR_VERSION, generate_house
+
+    if m["gen"] != GENERATOR_VERSION:
+        raise SceneError(
+            f"scene {name!r} needs generator {m['gen']}, this version has {GENERATOR_VERSION}"
+        )
+    spec = generate_house(int(m["seed"]), m["size"])
+    return load_scene(build_scene(spec, cache_dir() / "scenes" / spec.scene_id))

@@ -1,0 +1,261 @@
+"""Low-level motion: the point-goal controller and VLN-CE atomic actions.
+
+The point-goal controller is the paper's SLAM-controller stand-in; both it and the atomic
+actions run with MuJoCo physics through the agent's actuators.
+
+The point-goal controller snaps the target onto the navigability map, plans a taut path,
+and follows it with pure pursuit under the agent's speed and turn-rate limits. It stops when
+the target is reached, when the agent makes no progress (blocked), or when the time budget
+(30 s of simulated time by default, the paper's real-world allowance per high-level action)
+runs out. The executed trajectory is sampled at ≤ 0.25 m so OS and nDTW can be computed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+if TYPE_CHECKING:
+    from tampnav_bench.sim.simulator import Simulator
+
+FORWARD_STEP = 0.25
+TURN_ANGLE = math.radians(15.0)
+TRAJECTORY_SPACING = 0.2
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains and limits of the path follower."""
+
+    control_dt: float = 0.05
+    """Seconds between control updates (physics runs at the model timestep underneath)."""
+    time_budget: float = 30.0
+    """Simulated seconds allowed per high-level action."""
+    reach_tolerance: float = 0.15
+    """Distance to the (snapped) target at which it counts as reached."""
+    lookahead: float = 0.4
+    turn_gain: float = 4.0
+    turn_in_place: float = math.radians(50.0)
+    """Heading errors above this rotate in place before moving."""
+    stall_window: float = 2.0
+    stall_progress: float = 0.05
+    """Blocked when the agent moved less than this many metres over ``stall_window`` s."""
+
+
+@dataclass
+class ActionOutcome:
+    """What one low-level action did."""
+
+    status: str
+    """``reached``, ``blocked``, ``timeout``, ``unreachable``, ``done`` (atomic), ``stop``."""
+    trajectory: list[tuple[float, float, float]] = field(default_factory=list)
+    """World [x, y, z] positions (z = floor) at ≤ 0.25 m spacing, start and end included."""
+    collisions: int = 0
+    """Number of separate contact episodes between the agent and static geometry."""
+    sim_time: float = 0.0
+    target: tuple[float, float, float] | None = None
+    """The world target after snapping (point-goal actions)."""
+    path_length: float = 0.0
+    turned: float = 0.0
+    """Total absolute rotation in radians (for atomic-action equivalents)."""
+
+    def to_json(self) -> dict:
+        """JSON-ready dict."""
+        return {
+            "status": self.status,
+            "trajectory": [[round(c, 4) for c in p] for p in self.trajectory],
+            "collisions": self.collisions,
+            "sim_time": round(self.sim_time, 4),
+            "target": None if self.target is None else [round(c, 4) for c in self.target],
+            "path_length": round(self.path_length, 4),
+            "turned": round(self.turned, 4),
+        }
+
+
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to (−π, π]."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class _Recorder:
+    """Samples the trajectory, counts contact episodes and path length during an action."""
+
+    def __init__(self, sim: Simulator) -> None:
+        self.sim = sim
+        x, y, _ = sim.pose()
+        self.points = [(x, y, 0.0)]
+        self.last = np.array([x, y])
+        self.prev = np.array([x, y])
+        self.length = 0.0
+        self.turned = 0.0
+        self.prev_yaw = sim.pose()[2]
+        self.collisions = 0
+        self.in_contact = False
+        self.t0 = sim.data.time
+
+    def update(self) -> None:
+        x, y, yaw = self.sim.pose()
+        p = np.array([x, y])
+        self.length += float(np.linalg.norm(p - self.prev))
+        self.turned += abs(wrap_angle(yaw - self.prev_yaw))
+        self.prev_yaw = yaw
+        self.prev = p
+        if np.linalg.norm(p - self.last) >= TRAJECTORY_SPACING:
+            self.points.append((x, y, 0.0))
+            self.last = p
+        touching = self.sim.agent_in_contact()
+        if touching and not self.in_contact:
+            self.collisions += 1
+        self.in_contact = touching
+
+    def finish(self, status: str, target: np.ndarray | None = None) -> ActionOutcome:
+        x, y, _ = self.sim.pose()
+        if np.linalg.norm(np.array([x, y]) - np.array(self.points[-1][:2])) > 1e-6:
+            self.points.append((x, y, 0.0))
+        tgt = None if target is None else (float(target[0]), float(target[1]), 0.0)
+        return ActionOutcome(
+            status=status, trajectory=self.points, collisions=self.collisions,
+            sim_time=self.sim.data.time - self.t0, target=tgt, path_length=self.length,
+            turned=self.turned,
+        )
+
+
+class Controller:
+    """Drives the simulator's agent; one instance per simulator."""
+
+    def __init__(self, sim: Simulator, config: ControllerConfig | None = None) -> None:
+        self.sim = sim
+        self.cfg = config or ControllerConfig()
+        self.n_sub = max(1, round(self.cfg.control_dt / sim.model.opt.timestep))
+
+    def _drive(self, speed: float, turn_rate: float) -> None:
+        """Command forward speed (m/s, along the heading) and turn rate for one control tick."""
+        _, _, yaw = self.sim.pose()
+        spec = self.sim.agent
+        speed = float(np.clip(speed, -spec.max_speed, spec.max_speed))
+        turn_rate = float(np.clip(turn_rate, -spec.max_turn_rate, spec.max_turn_rate))
+        d = self.sim.data
+        d.ctrl[self.sim.act_ids] = (speed * math.cos(yaw), speed * math.sin(yaw), turn_rate)
+        mujoco.mj_step(self.sim.model, d, nstep=self.n_sub)
+
+    def _halt(self) -> None:
+        """Stop the agent (the controller brakes): zero velocities and controls."""
+        d = self.sim.data
+        d.ctrl[self.sim.act_ids] = 0.0
+        d.qvel[self.sim.dof_ids] = 0.0
+        mujoco.mj_forward(self.sim.model, d)
+
+    def go_to(self, target_xy: np.ndarray) -> ActionOutcome:
+        """Plan to the navigable point nearest ``target_xy`` and follow the path."""
+        rec = _Recorder(self.sim)
+        nav = self.sim.navmap
+        x, y, _ = self.sim.pose()
+        start = np.array([x, y])
+        goal = self.sim.snap(np.asarray(target_xy, dtype=float)[:2])
+        path = nav.shortest_path(start, goal)
+        if path is None:
+            return rec.finish("unreachable", goal)
+        cfg = self.cfg
+        t_end = self.sim.data.time + cfg.time_budget
+        history: list[tuple[float, np.ndarray]] = [(self.sim.data.time, start)]
+        seg = 0
+        status = "timeout"
+        while self.sim.data.time < t_end:
+            x, y, yaw = self.sim.pose()
+            p = np.array([x, y])
+            if np.linalg.norm(goal - p) <= cfg.reach_tolerance:
+                status = "reached"
+                break
+            seg = _advance(path, seg, p)
+            look = _lookahead(path, seg, p, cfg.lookahead)
+            err = wrap_angle(math.atan2(look[1] - y, look[0] - x) - yaw)
+            remaining = np.linalg.norm(goal - p)
+            speed = 0.0 if abs(err) > cfg.turn_in_place else self.sim.agent.max_speed
+            speed *= math.cos(err) ** 2
+            speed = min(speed, 1.5 * remaining + 0.1)
+            self._drive(speed, cfg.turn_gain * err)
+            rec.update()
+            now = self.sim.data.time
+            history.append((now, np.array(self.sim.pose()[:2])))
+            while history and history[0][0] < now - cfg.stall_window:
+                old = history.pop(0)
+                if np.linalg.norm(history[-1][1] - old[1]) < cfg.stall_progress:
+                    status = "blocked"
+                    break
+            if status == "blocked":
+                break
+        self._halt()
+        return rec.finish(status, goal)
+
+    def forward(self, distance: float = FORWARD_STEP) -> ActionOutcome:
+        """Move ``distance`` along the heading without planning, sliding along walls."""
+        rec = _Recorder(self.sim)
+        x0, y0, yaw0 = self.sim.pose()
+        d0 = np.array([math.cos(yaw0), math.sin(yaw0)])
+        speed = self.sim.agent.max_speed
+        t_end = self.sim.data.time + 3 * distance / speed + 0.5
+        status = "blocked"
+        while self.sim.data.time < t_end:
+            x, y, yaw = self.sim.pose()
+            done = float(np.dot(np.array([x - x0, y - y0]), d0))
+            if done >= distance - 1e-3:
+                status = "done"
+                break
+            v = min(speed, 4.0 * (distance - done) + 0.05)
+            self._drive(v, self.cfg.turn_gain * wrap_angle(yaw0 - yaw))
+            rec.update()
+        self._halt()
+        return rec.finish(status)
+
+    def turn(self, angle: float) -> ActionOutcome:
+        """Rotate in place by ``angle`` radians (positive = left / counter-clockwise)."""
+        rec = _Recorder(self.sim)
+        _, _, yaw0 = self.sim.pose()
+        target = yaw0 + angle
+        t_end = self.sim.data.time + abs(angle) / self.sim.agent.max_turn_rate * 3 + 0.5
+        status = "blocked"
+        while self.sim.data.time < t_end:
+            err = target - self.sim.pose()[2]
+            if abs(err) < math.radians(0.25):
+                status = "done"
+                break
+            self._drive(0.0, np.sign(err) * min(abs(err) * 8.0, self.sim.agent.max_turn_rate))
+            rec.update()
+        self._halt()
+        return rec.finish(status)
+
+
+def _advance(path: np.ndarray, seg: int, p: np.ndarray) -> int:
+    """Index of the path segment nearest the agent, never moving backwards."""
+    best, best_d = seg, math.inf
+    for i in range(seg, min(seg + 4, len(path) - 1)):
+        a, b = path[i], path[i + 1]
+        ab = b - a
+        t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0, 1)
+        d = np.linalg.norm(a + t * ab - p)
+        if d < best_d - 1e-9:
+            best, best_d = i, d
+    return best
+
+
+def _lookahead(path: np.ndarray, seg: int, p: np.ndarray, dist: float) -> np.ndarray:
+    """The point ``dist`` metres ahead along the path from the projection of ``p``."""
+    a, b = path[seg], path[min(seg + 1, len(path) - 1)]
+    ab = b - a
+    t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0, 1)
+    cur = a + t * ab
+    left = dist
+    i = seg
+    while i < len(path) - 1:
+        nxt = path[i + 1]
+        step = np.linalg.norm(nxt - cur)
+        if step >= left:
+            return cur + (nxt - cur) * (left / max(step, 1e-12))
+        left -= step
+        cur = nxt
+        i += 1
+    return path[-1]
