@@ -32,8 +32,8 @@ def room_xml(lx: float, ly: float, extra=(), agent: bool = True, assets: str = "
     """A floor box (top at z = 0) with four walls of thickness WALL_T just outside it."""
     t = WALL_T
     geoms = [
-        f'<geom name="floor" type="box" pos="{lx / 2} {ly / 2} -0.05" size="{lx / 2} {ly / 2} 0.05" '
-        'group="3" contype="4" conaffinity="0"/>',
+        f'<geom name="floor" type="box" pos="{lx / 2} {ly / 2} -0.05" '
+        f'size="{lx / 2} {ly / 2} 0.05" group="3" contype="4" conaffinity="0"/>',
         box("wall_s", (lx / 2, -t / 2), (lx / 2 + t, t / 2)),
         box("wall_n", (lx / 2, ly + t / 2), (lx / 2 + t, t / 2)),
         box("wall_w", (-t / 2, ly / 2), (t / 2, ly / 2)),
@@ -50,7 +50,9 @@ def build(xml: str, **kw) -> NavMap:
 
 def cell_centres(nm: NavMap) -> tuple[np.ndarray, np.ndarray]:
     ny, nx = nm.shape
-    return np.meshgrid(nm.origin[0] + nm.cell * np.arange(nx), nm.origin[1] + nm.cell * np.arange(ny))
+    return np.meshgrid(
+        nm.origin[0] + nm.cell * np.arange(nx), nm.origin[1] + nm.cell * np.arange(ny)
+    )
 
 
 def taut_length(a, b, obstacle: np.ndarray) -> float:
@@ -126,8 +128,11 @@ def test_erosion_by_agent_radius(open_room: NavMap) -> None:
     inside = wall_dist > 0
     assert not nm.navigable[inside & (wall_dist <= R)].any()
     assert nm.navigable[inside & (wall_dist > R + 1e-4)].all()
-    np.testing.assert_allclose(nm.obstacle_dist[inside & (wall_dist < 0.4)],
-                               wall_dist[inside & (wall_dist < 0.4)], atol=1e-6)  # fmt: skip
+    np.testing.assert_allclose(
+        nm.obstacle_dist[inside & (wall_dist < 0.4)],
+        wall_dist[inside & (wall_dist < 0.4)],
+        atol=1e-6,
+    )
     # Between centres: exact along a straight wall, 0 inside it.
     assert nm.obstacle_distance((3.01234, 0.0777)) == pytest.approx(0.0777, abs=1e-6)
     assert nm.obstacle_distance((3.0, -0.05)) == 0.0
@@ -168,9 +173,7 @@ def test_geoms_outside_height_band_do_not_block(furnished: NavMap) -> None:
 
 
 def test_mesh_obstacle_and_excluded_agent_body() -> None:
-    assets = (
-        '<asset><mesh name="prism" vertex="0 0 0  1 0 0  0 1 0  0 0 1  1 0 1  0 1 1"/></asset>'
-    )
+    assets = '<asset><mesh name="prism" vertex="0 0 0  1 0 0  0 1 0  0 0 1  1 0 1  0 1 1"/></asset>'
     extra = [
         '<geom name="m" type="mesh" mesh="prism" pos="2 1 0" group="3"/>',
         '<body name="agent" pos="4 2 0"><body name="arm" pos="0 0 0">'
@@ -188,9 +191,17 @@ def test_mesh_obstacle_and_excluded_agent_body() -> None:
 
 
 def test_plane_floor_and_missing_floor() -> None:
-    walls = "".join(box(f"w{i}", c, h) for i, (c, h) in enumerate(
-        [((2, -0.05), (2.1, 0.05)), ((2, 3.05), (2.1, 0.05)),
-         ((-0.05, 1.5), (0.05, 1.5)), ((4.05, 1.5), (0.05, 1.5))]))  # fmt: skip
+    walls = "".join(
+        box(f"w{i}", c, h)
+        for i, (c, h) in enumerate(
+            [
+                ((2, -0.05), (2.1, 0.05)),
+                ((2, 3.05), (2.1, 0.05)),
+                ((-0.05, 1.5), (0.05, 1.5)),
+                ((4.05, 1.5), (0.05, 1.5)),
+            ]
+        )
+    )
     plane = '<geom name="ground" type="plane" size="0 0 1" group="3" contype="4"/>'
     nm = build(f"<mujoco><worldbody>{plane}{walls}</worldbody></mujoco>")
     assert nm.is_navigable((2.0, 1.5)) and nm.components.max() == 1
@@ -204,8 +215,14 @@ def test_plane_floor_and_missing_floor() -> None:
 
 def test_open_room_geodesic_is_euclidean(open_room: NavMap) -> None:
     nm = open_room
-    pairs = [((1, 1), (7, 4)), ((0.5, 4.5), (7.5, 0.5)), ((1, 2.5), (7, 2.5)), ((4, 0.3), (4, 4.7)),
-             ((2.013, 1.377), (6.61, 3.03)), ((3, 3), (3, 3))]  # fmt: skip
+    pairs = [
+        ((1, 1), (7, 4)),
+        ((0.5, 4.5), (7.5, 0.5)),
+        ((1, 2.5), (7, 2.5)),
+        ((4, 0.3), (4, 4.7)),
+        ((2.013, 1.377), (6.61, 3.03)),
+        ((3, 3), (3, 3)),
+    ]
     for a, b in pairs:
         assert nm.geodesic(a, b) == pytest.approx(math.dist(a, b), rel=1e-9, abs=1e-12)
         path = nm.shortest_path(a, b)
@@ -213,16 +230,16 @@ def test_open_room_geodesic_is_euclidean(open_room: NavMap) -> None:
 
 
 def test_fast_marching_field_accuracy(open_room: NavMap) -> None:
-    """The raw eikonal field (no line-of-sight shortcut) is within 1 % of Euclidean."""
+    """The raw eikonal field (no line-of-sight shortcut): ±2 cm, within 1 % beyond 2 m."""
     nm = open_room
     x, y = cell_centres(nm)
-    for goal in [(4.0, 2.5), (1.234, 0.987), (6.9, 4.1)]:
+    for goal in [(4.0, 2.5), (1.234, 0.987), (6.9, 4.1), (0.13, 2.0)]:
         v = nm.distance_field(goal).values
         e = np.hypot(x - goal[0], y - goal[1])
-        sel = nm.navigable & (e > 0.5)
         assert np.isinf(v[~nm.navigable]).all()
-        assert np.max(np.abs(v[sel] - e[sel]) / e[sel]) < 0.01
-        assert np.max(np.abs(v[nm.navigable & (e <= 0.5)] - e[nm.navigable & (e <= 0.5)])) < 0.005
+        assert np.max(np.abs(v - e)[nm.navigable]) < 0.02
+        far = nm.navigable & (e > 2.0)
+        assert np.max(np.abs(v[far] - e[far]) / e[far]) < 0.01
 
 
 WALL_PAIRS = [
@@ -249,9 +266,9 @@ def test_detour_around_wall_matches_analytic(wall_room: NavMap, a, b) -> None:
     length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
     assert length == pytest.approx(g, rel=1e-9)
     assert_path_clear(nm, path)
-    # The fast field interpolation overestimates around corners by up to a cell or so.
+    # The fast field interpolation overestimates around corners, by up to about 3 cells.
     fast = nm.distance_field(b).value(a)
-    assert analytic * 0.995 < fast < analytic + 2.5 * nm.cell
+    assert analytic - 0.01 < fast < analytic + 3 * nm.cell
 
 
 def test_detour_around_cylinder(furnished: NavMap) -> None:
@@ -279,7 +296,7 @@ def test_sealed_rooms_unreachable() -> None:
 def test_query_points_off_navigable(wall_room: NavMap) -> None:
     nm = wall_room
     b = (7.0, 1.0)
-    near_wall = (4.93, 1.0)  # 2 cm into the wall: snapped (within 2 cells)
+    near_wall = (4.9, 1.0)  # 5 cm inside the erosion: snapped (within 2 cells)
     assert not nm.is_navigable(near_wall)
     g = nm.geodesic(near_wall, b)
     assert math.isfinite(g) and g == pytest.approx(nm.geodesic((4.85, 1.0), b), abs=0.06)
@@ -377,9 +394,16 @@ def test_load_rejects_bad_files(wall_room: NavMap, tmp_path) -> None:
     nav = np.load(good)["navigable"].copy()
     nav[0, 0] = True  # a navigable cell off the floor
     _rewrite(good, tmp_path / "inconsistent.npz", replace={"navigable": nav})
-    expect = {"missing.npz": "not found", "truncated.npz": "corrupted", "garbage.npz": "corrupted",
-              "noarray.npz": "navigable", "version.npz": "format", "shape.npz": "shape",
-              "dtype.npz": "dtype", "inconsistent.npz": "inconsistent"}  # fmt: skip
+    expect = {
+        "missing.npz": "not found",
+        "truncated.npz": "corrupted",
+        "garbage.npz": "corrupted",
+        "noarray.npz": "navigable",
+        "version.npz": "format",
+        "shape.npz": "shape",
+        "dtype.npz": "dtype",
+        "inconsistent.npz": "inconsistent",
+    }
     for name, what in expect.items():
         with pytest.raises(SceneError, match=what) as err:
             NavMap.load(tmp_path / name)

@@ -85,3 +85,11 @@ def test_not_a_scene_folder(tmp_path):
 def test_unknown_scene_id():
     with pytest.raises(SceneError, match="unknown scene"):
         get_scene("kitchen-of-dreams")
+
+
+def test_every_generated_category_has_a_semantic_class():
+    from tampnav_bench.scenes.categories import class_id
+    from tampnav_bench.scenes.procgen.furniture import RECIPES
+
+    for category in RECIPES:
+        assert class_id(category) > 3  # after background and the structure classes

@@ -181,3 +181,18 @@ def test_semantic_segmentation_names_objects(tiny_sim):
         if iid:
             mask = obs.instance == iid
             assert np.all(obs.semantic[mask] == class_id(by_id[int(iid)]))
+
+
+def test_navmap_comes_from_collision_geometry(tiny_sim):
+    """Furniture footprints are blocked, rugs are not, doorways connect the rooms."""
+    nav = tiny_sim.navmap
+    spec = tiny_sim.scene.spec
+    for o in spec.objects:
+        (x0, y0, _), (x1, y1, _) = o.bbox
+        centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+        solid = any(p.collide for p in o.parts)
+        if solid:
+            assert not nav.is_navigable(centre), o.category
+    comp = nav.largest_component()
+    for door in spec.doors:
+        assert nav.component(np.array(door.position)) == comp

@@ -95,12 +95,31 @@ def floor_mask(
     depth: np.ndarray, k: np.ndarray, cam_to_odom: np.ndarray, tol: float = 0.05
 ) -> np.ndarray:
     """(H, W) mask of pixels whose lifted point lies on the floor (|z| ≤ ``tol`` metres)."""
-    h, w = depth.shape
-    vv, uu = np.mgrid[0:h, 0:w]
-    d = np.asarray(depth, dtype=np.float64)
+    pix, _ = floor_points(depth, k, cam_to_odom, tol)
+    mask = np.zeros(np.shape(depth), dtype=bool)
+    mask[pix[:, 1], pix[:, 0]] = True
+    return mask
+
+
+def floor_points(
+    depth: np.ndarray,
+    k: np.ndarray,
+    cam_to_odom: np.ndarray,
+    tol: float = 0.05,
+    stride: int = 1,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Floor pixels of one view on a ``stride`` grid and their lifted points.
+
+    Returns ``(pixels (M, 2) int as (u, v), points (M, 3))`` for the pixels (u, v multiples
+    of ``stride``) whose lifted point lies within ``tol`` of z = 0.
+    """
+    d = np.asarray(depth, dtype=np.float64)[::stride, ::stride]
+    rows, cols = np.mgrid[0:d.shape[0], 0:d.shape[1]]
+    u, v = cols * stride, rows * stride
     valid = np.isfinite(d) & (d > 0)
-    pts = lift_pixels(uu, vv, np.where(valid, d, 0.0), k, cam_to_odom)
-    return valid & (np.abs(pts[..., 2]) <= tol)
+    pts = lift_pixels(u, v, np.where(valid, d, 0.0), k, cam_to_odom)
+    keep = valid & (np.abs(pts[..., 2]) <= tol)
+    return np.stack([u[keep], v[keep]], axis=-1).astype(np.int64), pts[keep]
 
 
 def path_arclength(path: np.ndarray) -> np.ndarray:

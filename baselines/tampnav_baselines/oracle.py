@@ -9,19 +9,26 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from tampnav_baselines._geometry import (
-    floor_mask,
-    lift_pixels,
+    floor_points,
     path_arclength,
     point_along,
     relative_heading,
     visible_points,
 )
-from tampnav_bench.envs.actions import PointAction, StopAction, WaypointAction
+from tampnav_bench.envs.actions import (
+    MAX_WAYPOINT_DISTANCE,
+    PointAction,
+    StopAction,
+    WaypointAction,
+)
 from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation, PolicyOutput
 
-MODES = ("path", "floor", "waypoint")
+#: Decision modes recorded in ``extra["mode"]``; all but ``path`` and ``stop`` are fallbacks.
+MODES = ("path", "path_far", "floor", "waypoint", "stop")
+FALLBACKS = ("path_far", "floor", "waypoint")
 
 
 class OraclePolicy:
@@ -29,22 +36,25 @@ class OraclePolicy:
 
     Each decision: STOP when the geodesic distance to the goal is below ``stop_distance``;
     otherwise sample the privileged shortest path (odometry frame, on the floor) at arc
-    lengths from ``lookahead`` down to ``min_lookahead`` (every ``spacing`` m, the path's end
-    included when it is closer), project those points into every view with ``cam_to_odom``
-    and K, and point at the farthest one that is *visible*: inside the image, and the
-    rendered depth at its pixel agrees with its camera z (not occluded). Among views that
-    see it, the pixel nearest the image centre wins.
+    lengths ``min_lookahead``, ``min_lookahead + spacing``, … ``lookahead`` (the path's end
+    when it is closer), project those points into every view with ``cam_to_odom`` and K,
+    and point at the farthest *visible* one (``path``): its rounded pixel is inside the image
+    and the rendered depth there agrees with its camera z within ``abs_tol + rel_tol·z``
+    (not occluded). Among views that see it, the pixel nearest the image centre wins.
 
-    Fallbacks, counted in ``PolicyOutput.extra`` (``mode`` per step, ``fallbacks`` so far):
+    The cameras cannot see the floor within ~1.25 m of the agent (45° down at 1.25 m), so
+    when the path turns round a door jamb right beside the agent, no point within the
+    lookahead may be visible. Then, in order (each counted in ``PolicyOutput.extra``:
+    ``mode`` per decision, ``fallbacks`` = counts so far in the episode):
 
-    * ``floor`` — no path point is visible (typically the path turns round a door jamb
-      right beside the agent: its next metres lie in the ~1.25 m around the agent that the
-      45° downward field of view cannot see, and the rest is behind the jamb): point at the
-      visible floor pixel that most shortens the estimated way to the goal (a floor point
-      within ``floor_reach`` of the path, see :meth:`_floor_pixel`), if by ``min_progress``;
-      not used right after a floor decision that made no progress (no oscillation);
-    * ``waypoint`` — no such floor pixel: a :class:`WaypointAction` towards the path point
-      ``waypoint_distance`` ahead (not a pointing action; the last resort).
+    * ``path_far`` — the nearest visible path point beyond ``lookahead`` (up to ``max_far``);
+    * ``floor`` — the visible floor pixel (lifted z within 2 cm of 0) within ``floor_reach``
+      of the path that most shortens the remaining path length (by ≥ ``min_progress``).
+      ``floor_reach`` stays below wall thickness + agent radius (0.2 m), so a floor point
+      can never be matched with the path on the far side of a wall; skipped right after a
+      fallback that made no progress;
+    * ``waypoint`` — a :class:`WaypointAction` towards the path point ``waypoint_distance``
+      ahead: not a pointing action, the last resort.
     """
 
     version: ClassVar[str] = "oracle-v1"
@@ -58,124 +68,145 @@ class OraclePolicy:
         stop_distance: float = 1.5,
         abs_tol: float = 0.08,
         rel_tol: float = 0.03,
+        max_far: float = 15.0,
+        floor_reach: float = 0.15,
+        floor_tol: float = 0.02,
         min_progress: float = 0.25,
-        floor_reach: float = 0.5,
         waypoint_distance: float = 1.5,
     ) -> None:
         if not 0 < min_lookahead <= lookahead:
             raise ValueError(f"need 0 < min_lookahead <= lookahead, got {min_lookahead}, "
                              f"{lookahead}")
+        if spacing <= 0:
+            raise ValueError(f"spacing must be > 0, got {spacing}")
         self.lookahead = float(lookahead)
         self.min_lookahead = float(min_lookahead)
         self.spacing = float(spacing)
         self.stop_distance = float(stop_distance)
         self.abs_tol = float(abs_tol)
         self.rel_tol = float(rel_tol)
-        self.min_progress = float(min_progress)
+        self.max_far = float(max_far)
         self.floor_reach = float(floor_reach)
+        self.floor_tol = float(floor_tol)
+        self.min_progress = float(min_progress)
         self.waypoint_distance = float(waypoint_distance)
-        self._fallbacks = dict.fromkeys(MODES, 0)
+        self._counts = dict.fromkeys(MODES, 0)
         self._last: tuple[str, float] | None = None
 
     def reset(self, episode: EpisodeInfo, seed: int) -> None:
         """Start an episode (the oracle is deterministic; the seed is unused)."""
-        self._fallbacks = dict.fromkeys(MODES, 0)
+        self._counts = dict.fromkeys(MODES, 0)
         self._last = None
 
-    def _stalled(self, geo: float) -> bool:
-        """True when the previous decision was a floor fallback that did not get closer."""
-        return (self._last is not None and self._last[0] == "floor"
-                and geo > self._last[1] - self.min_progress / 2)
-
-    def _lookaheads(self, total: float) -> np.ndarray:
-        top = min(self.lookahead, total)
-        s = np.arange(self.lookahead, self.min_lookahead - 1e-9, -self.spacing)
-        s = s[s < top - 1e-9]
-        return np.concatenate([[top], s])
-
-    def _out(self, action: Any, mode: str, **extra: Any) -> PolicyOutput:
-        if mode in self._fallbacks:
-            self._fallbacks[mode] += 1
-        self._last = (mode, float(extra.get("geodesic", np.nan)))
-        info = {"mode": mode, "fallbacks": {m: self._fallbacks[m] for m in MODES[1:]}, **extra}
-        return PolicyOutput(action=action, extra=info)
-
+    # ------------------------------------------------------------------------------ act
     def act(self, obs: PolicyObservation) -> PolicyOutput:
-        """Point at the farthest visible path point (see the class docstring)."""
+        """One decision (see the class docstring)."""
         priv = obs.privileged
         if priv is None or obs.depth is None:
             raise ValueError("OraclePolicy needs 'privileged' and 'depth' in the observation")
         geo = float(priv.geodesic_to_goal)
         if geo < self.stop_distance:
-            return self._out(StopAction(), "stop", geodesic=round(geo, 3))
-        path = np.asarray(priv.path, dtype=np.float64)
-        if len(path) == 0:  # unreachable from here: head for the goal itself
-            path = np.array([[obs.odometry[0], obs.odometry[1], 0.0], np.asarray(priv.goal)[:3]])
-        path = np.column_stack([path[:, :2], np.zeros(len(path))])  # the floor
+            return self._out(StopAction(), "stop", geo)
+        path = np.asarray(priv.path, dtype=np.float64).reshape(-1, 3)
+        if len(path) < 2:  # unreachable (no path): head for the goal in a straight line
+            here = [float(obs.odometry[0]), float(obs.odometry[1]), 0.0]
+            path = np.array([here, np.asarray(priv.goal, dtype=np.float64)[:3]])
+        path = np.column_stack([path[:, :2], np.zeros(len(path))])  # on the floor
         total = float(path_arclength(path)[-1])
+
         s = self._lookaheads(total)
-        pts = point_along(path, s)
-        k = obs.intrinsics
-        h, w = obs.depth.shape[1:]
-        centre = np.array([(w - 1) / 2, (h - 1) / 2])
-        best: tuple[int, float, int, np.ndarray] | None = None  # (index, off-centre, view, px)
-        for v in range(len(obs.view_names)):
-            vis, pix = visible_points(pts, k, obs.cam_to_odom[v], obs.depth[v],
-                                      abs_tol=self.abs_tol, rel_tol=self.rel_tol)
-            if not vis.any():
-                continue
-            i = int(np.argmax(vis))  # the farthest visible lookahead
-            off = float(np.linalg.norm(pix[i] - centre))
-            if best is None or (i, off) < (best[0], best[1]):
-                best = (i, off, v, pix[i])
-        if best is not None:
-            i, _, v, px = best
-            return self._out(PointAction(view=v, u=float(px[0]), v=float(px[1])), "path",
-                             geodesic=round(geo, 3), lookahead=round(float(s[i]), 3))
-        floor = None if self._stalled(geo) else self._floor_pixel(obs, path, total)
-        if floor is not None:
-            v, u, row = floor
-            return self._out(PointAction(view=v, u=float(u), v=float(row)), "floor",
-                             geodesic=round(geo, 3))
+        hit = self._visible(obs, point_along(path, s), farthest=True)
+        mode = "path"
+        if hit is None:
+            s = np.arange(self.lookahead + self.spacing, min(total, self.max_far), self.spacing)
+            if total <= self.max_far:
+                s = np.concatenate([s, [total]])
+            s = s[s > self.lookahead + 1e-9]
+            hit = self._visible(obs, point_along(path, s), farthest=False) if len(s) else None
+            mode = "path_far"
+        if hit is not None:
+            i, view, px = hit
+            return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])), mode, geo,
+                             lookahead=round(float(s[i]), 3))
+        if not self._stalled(geo):
+            floor = self._floor_pixel(obs, path, total)
+            if floor is not None:
+                view, px, gain = floor
+                return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])),
+                                 "floor", geo, gain=round(gain, 3))
         wp = point_along(path, min(self.waypoint_distance, total))
         dist, heading = relative_heading(obs.odometry, wp)
-        return self._out(WaypointAction(distance=float(min(dist, 5.0)), heading=heading),
-                         "waypoint", geodesic=round(geo, 3))
+        return self._out(WaypointAction(distance=min(dist, MAX_WAYPOINT_DISTANCE),
+                                        heading=heading), "waypoint", geo)
+
+    # -------------------------------------------------------------------------- helpers
+    def _out(self, action: Any, mode: str, geo: float, **extra: Any) -> PolicyOutput:
+        self._counts[mode] += 1
+        self._last = (mode, geo)
+        info = {"mode": mode, "geodesic": round(geo, 3),
+                "fallbacks": {m: self._counts[m] for m in FALLBACKS}, **extra}
+        return PolicyOutput(action=action, extra=info)
+
+    def _stalled(self, geo: float) -> bool:
+        """True when the previous decision was a fallback that did not get closer."""
+        return (self._last is not None and self._last[0] in FALLBACKS
+                and geo > self._last[1] - self.min_progress / 2)
+
+    def _lookaheads(self, total: float) -> np.ndarray:
+        """Arc lengths to try, ascending: ``min_lookahead`` … ``lookahead`` (or the end)."""
+        top = min(self.lookahead, total)
+        s = np.arange(self.min_lookahead, self.lookahead + 1e-9, self.spacing)
+        return np.concatenate([s[s < top - 1e-9], [top]])
+
+    def _visible(
+        self, obs: PolicyObservation, pts: np.ndarray, *, farthest: bool
+    ) -> tuple[int, int, np.ndarray] | None:
+        """(index, view, pixel) of the last (``farthest``) or first visible point of ``pts``.
+
+        Among the views seeing that point, the one whose pixel is nearest the image centre.
+        """
+        assert obs.depth is not None
+        h, w = obs.depth.shape[1:]
+        centre = np.array([(w - 1) / 2, (h - 1) / 2])
+        best: tuple[int, float, int, np.ndarray] | None = None  # (rank, off-centre, view, px)
+        for view in range(len(obs.view_names)):
+            vis, pix = visible_points(pts, obs.intrinsics, obs.cam_to_odom[view],
+                                      obs.depth[view], abs_tol=self.abs_tol,
+                                      rel_tol=self.rel_tol)
+            if not vis.any():
+                continue
+            i = len(vis) - 1 - int(np.argmax(vis[::-1])) if farthest else int(np.argmax(vis))
+            key = (-i if farthest else i, float(np.linalg.norm(pix[i] - centre)))
+            if best is None or key < best[:2]:
+                best = (*key, view, pix[i])  # type: ignore[assignment]
+        if best is None:
+            return None
+        rank, _, view, px = best
+        return (-rank if farthest else rank), view, px
 
     def _floor_pixel(
         self, obs: PolicyObservation, path: np.ndarray, total: float, stride: int = 2
-    ) -> tuple[int, int, int] | None:
-        """The visible floor pixel that most shortens the way to the goal, or None.
+    ) -> tuple[int, np.ndarray, float] | None:
+        """(view, pixel, gain) of the best visible floor pixel near the path, or None.
 
-        A floor point p within ``floor_reach`` of path point q (arc length s) is estimated
-        to be ``|p − q| + (total − s)`` from the goal; the pixel minimising that wins if it
-        improves on ``total`` by at least ``min_progress``.
+        A floor point within ``floor_reach`` of the path point at arc length s is about
+        ``total − s`` from the goal along the path; the gain is ``s`` less that distance.
         """
-        s = np.arange(0.0, min(total, self.lookahead + 1.0) + 1e-9, 0.1)
-        q = point_along(path, s)[:, :2]
-        best: tuple[float, int, int, int] | None = None
-        k = obs.intrinsics
-        for v in range(len(obs.view_names)):
-            depth = obs.depth[v][::stride, ::stride]
-            mask = floor_mask(depth, _strided_k(k, stride), obs.cam_to_odom[v])
-            if not mask.any():
+        assert obs.depth is not None
+        s = np.arange(0.0, min(total, self.max_far) + 1e-9, 0.05)
+        tree = cKDTree(point_along(path, s)[:, :2])
+        best: tuple[float, int, np.ndarray] | None = None
+        for view in range(len(obs.view_names)):
+            pix, pts = floor_points(obs.depth[view], obs.intrinsics, obs.cam_to_odom[view],
+                                    self.floor_tol, stride)
+            if not len(pix):
                 continue
-            rows, cols = np.nonzero(mask)
-            pts = lift_pixels(cols * stride, rows * stride, depth[rows, cols], k,
-                              obs.cam_to_odom[v])[:, :2]
-            d = np.linalg.norm(pts[:, None, :] - q[None, :, :], axis=2)
-            est = np.where(d <= self.floor_reach, d + (total - s)[None, :], np.inf).min(axis=1)
-            j = int(np.argmin(est))
-            if est[j] <= total - self.min_progress and (best is None or est[j] < best[0]):
-                best = (float(est[j]), v, int(cols[j] * stride), int(rows[j] * stride))
-        return None if best is None else best[1:]
-
-
-def _strided_k(k: np.ndarray, stride: int) -> np.ndarray:
-    """Intrinsics of an image subsampled as ``img[::stride, ::stride]``."""
-    if stride == 1:
-        return k
-    ks = np.array(k, dtype=np.float64)
-    ks[0, :] /= stride
-    ks[1, :] /= stride
-    return ks
+            d, j = tree.query(pts[:, :2], distance_upper_bound=self.floor_reach)
+            ok = np.isfinite(d)
+            if not ok.any():
+                continue
+            gain = np.where(ok, s[np.minimum(j, len(s) - 1)] - d, -np.inf)
+            m = int(np.argmax(gain))
+            if gain[m] >= self.min_progress and (best is None or gain[m] > best[0]):
+                best = (float(gain[m]), view, pix[m])
+        return None if best is None else (best[1], best[2], best[0])

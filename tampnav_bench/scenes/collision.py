@@ -40,7 +40,9 @@ def convex_pieces(
     vertices: np.ndarray, faces: np.ndarray, cache: Path | None = None
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """Convex pieces (vertices, faces) covering the mesh; the mesh itself when convex."""
-    vertices, faces = np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+    # Copies: CoACD normalises its input arrays in place.
+    vertices = np.array(vertices, dtype=np.float64, copy=True)
+    faces = np.array(faces, dtype=np.int64, copy=True)
     if _is_convex(vertices, faces):
         return [(vertices, faces)]
     root = Path(cache) if cache is not None else cache_dir() / "coacd"
@@ -52,7 +54,7 @@ def convex_pieces(
     import coacd
 
     coacd.set_log_level("error")
-    parts = coacd.run_coacd(coacd.Mesh(vertices, faces), **COACD_SETTINGS)
+    parts = coacd.run_coacd(coacd.Mesh(vertices.copy(), faces.copy()), **COACD_SETTINGS)
     pieces = [(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64)) for v, f in parts]
     root.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()

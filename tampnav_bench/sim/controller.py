@@ -44,6 +44,12 @@ class ControllerConfig:
     stall_window: float = 2.0
     stall_progress: float = 0.05
     """Blocked when the agent moved less than this many metres over ``stall_window`` s."""
+    clearance_margin: float = 0.12
+    """Planned paths are pushed this far beyond the agent radius from obstacles where the
+    free space allows: a taut path grazes corners, and any tracking error then becomes a
+    contact."""
+    replans: int = 3
+    """Times the controller replans from where it stalled before reporting ``blocked``."""
 
 
 @dataclass
@@ -152,24 +158,43 @@ class Controller:
     def go_to(self, target_xy: np.ndarray) -> ActionOutcome:
         """Plan to the navigable point nearest ``target_xy`` and follow the path."""
         rec = _Recorder(self.sim)
-        nav = self.sim.navmap
         x, y, _ = self.sim.pose()
-        start = np.array([x, y])
         goal = self.sim.snap(np.asarray(target_xy, dtype=float)[:2])
-        path = nav.shortest_path(start, goal)
+        path = self._plan(np.array([x, y]), goal)
         if path is None:
             return rec.finish("unreachable", goal)
-        cfg = self.cfg
-        t_end = self.sim.data.time + cfg.time_budget
-        history: list[tuple[float, np.ndarray]] = [(self.sim.data.time, start)]
-        seg = 0
+        t_end = self.sim.data.time + self.cfg.time_budget
         status = "timeout"
+        for attempt in range(self.cfg.replans + 1):
+            status = self._follow(path, goal, t_end, rec)
+            if status != "blocked" or attempt == self.cfg.replans:
+                break
+            x, y, _ = self.sim.pose()
+            path = self._plan(np.array([x, y]), goal)
+            if path is None:
+                break
+        self._halt()
+        return rec.finish(status, goal)
+
+    def _plan(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+        """Shortest path, then pushed away from obstacles (see ``clearance_margin``)."""
+        path = self.sim.navmap.shortest_path(start, goal)
+        if path is None or len(path) < 2:
+            return path
+        return _with_clearance(self.sim.navmap, path, self.sim.agent.radius,
+                               self.cfg.clearance_margin)
+
+    def _follow(self, path: np.ndarray, goal: np.ndarray, t_end: float, rec: _Recorder) -> str:
+        """Pure pursuit along ``path`` until reached, stalled or out of time."""
+        cfg = self.cfg
+        history: list[tuple[float, np.ndarray]] = [(self.sim.data.time,
+                                                    np.array(self.sim.pose()[:2]))]
+        seg = 0
         while self.sim.data.time < t_end:
             x, y, yaw = self.sim.pose()
             p = np.array([x, y])
             if np.linalg.norm(goal - p) <= cfg.reach_tolerance:
-                status = "reached"
-                break
+                return "reached"
             seg = _advance(path, seg, p)
             look = _lookahead(path, seg, p, cfg.lookahead)
             err = wrap_angle(math.atan2(look[1] - y, look[0] - x) - yaw)
@@ -181,15 +206,11 @@ class Controller:
             rec.update()
             now = self.sim.data.time
             history.append((now, np.array(self.sim.pose()[:2])))
-            while history and history[0][0] < now - cfg.stall_window:
+            while history[0][0] < now - cfg.stall_window:
                 old = history.pop(0)
                 if np.linalg.norm(history[-1][1] - old[1]) < cfg.stall_progress:
-                    status = "blocked"
-                    break
-            if status == "blocked":
-                break
-        self._halt()
-        return rec.finish(status, goal)
+                    return "blocked"
+        return "timeout"
 
     def forward(self, distance: float = FORWARD_STEP) -> ActionOutcome:
         """Move ``distance`` along the heading without planning, sliding along walls."""
@@ -227,6 +248,38 @@ class Controller:
             rec.update()
         self._halt()
         return rec.finish(status)
+
+
+def _with_clearance(nav, path: np.ndarray, radius: float, margin: float) -> np.ndarray:
+    """Resample ``path`` every 0.1 m and push points away from obstacles.
+
+    Interior points move up the obstacle-distance gradient until they have
+    ``radius + margin`` clearance or have moved ``margin``.
+    """
+    pts = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(math.ceil(np.linalg.norm(b - a) / 0.1)))
+        pts += [a + (b - a) * (k / n) for k in range(1, n + 1)]
+    pts = np.array(pts)
+    want = radius + margin
+    h = nav.cell
+    out = pts.copy()
+    for i in range(1, len(pts) - 1):
+        p = pts[i]
+        d = nav.obstacle_distance(p)
+        if d >= want:
+            continue
+        g = np.array([
+            nav.obstacle_distance(p + (h, 0)) - nav.obstacle_distance(p - (h, 0)),
+            nav.obstacle_distance(p + (0, h)) - nav.obstacle_distance(p - (0, h)),
+        ])
+        norm = np.linalg.norm(g)
+        if norm < 1e-9:
+            continue
+        q = p + g / norm * min(want - d, margin)
+        if nav.is_navigable(q):
+            out[i] = q
+    return out
 
 
 def _advance(path: np.ndarray, seg: int, p: np.ndarray) -> int:

@@ -320,7 +320,6 @@ class NavMap:
         self._check()
         self._fields: OrderedDict[tuple[float, float], GeodesicField] = OrderedDict()
         self._nav_cells: np.ndarray | None = None
-        self._nav_clear: np.ndarray | None = None
         # Clearance padded by one zero cell on every side, for bilinear lookups.
         self._pad = np.pad(self.obstacle_dist.astype(np.float64), 1)
         self._pad_hi = np.array([self._pad.shape[1] - 2, self._pad.shape[0] - 2])
@@ -609,8 +608,8 @@ class NavMap:
     def sample_navigable(
         self, rng: np.random.Generator, component: int | None = None
     ) -> np.ndarray:
-        """Centre of a uniformly drawn navigable cell (of ``component`` if given)."""
-        mask = self.navigable if component is None else self.components == component
+        """Centre of a uniformly drawn navigable cell (of ``component`` if given and > 0)."""
+        mask = self.components == component if component else self.navigable
         flat = np.flatnonzero(mask)
         if not len(flat):
             raise ValueError(f"no navigable cell (component={component})")
@@ -618,16 +617,6 @@ class NavMap:
         return self.cell_to_world(int(iy), int(ix))
 
     # ---------------------------------------------------------------- geodesics
-
-    def _clearance_to_blocked(self, xy: np.ndarray) -> float:
-        """Lower bound on the distance from ``xy`` to the nearest non-navigable cell centre."""
-        if self._nav_clear is None:
-            self._nav_clear = ndimage.distance_transform_edt(self.navigable, sampling=self.cell)
-        iy, ix = self.world_to_cell(xy)
-        if not self._in_grid(iy, ix):
-            return 0.0
-        off = float(np.linalg.norm(xy - self.cell_to_world(iy, ix)))
-        return float(self._nav_clear[iy, ix]) - off
 
     def distance_field(self, goal_xy: Point) -> GeodesicField:
         """Geodesic distance field to ``goal_xy`` (snapped; ValueError if not navigable).
@@ -652,7 +641,7 @@ class NavMap:
         """Shortest distance a→b for the agent disc, metres; ``math.inf`` when unreachable.
 
         The straight-line distance when the segment is clear, else the length of
-        :meth:`shortest_path` (a few ms).
+        :meth:`shortest_path` (10–30 ms; the first query to a new goal also builds its field).
         """
         a, b = self._snap_near(a_xy), self._snap_near(b_xy)
         if a is None or b is None or self.component(a) != self.component(b):
@@ -848,12 +837,10 @@ def _near(x: np.ndarray, mask: np.ndarray, reach: float) -> np.ndarray:
     marks = arc[mask]
     out = np.zeros(len(x), dtype=bool)
     if len(marks):
-        j = np.clip(np.searchsorted(marks, arc), 1, len(marks) - 1) if len(marks) > 1 else None
-        if j is None:
-            gap = np.abs(arc - marks[0])
-        else:
-            gap = np.minimum(np.abs(arc - marks[j - 1]), np.abs(arc - marks[j]))
-        out = gap <= reach
+        j = np.searchsorted(marks, arc)
+        left = marks[np.clip(j - 1, 0, len(marks) - 1)]
+        right = marks[np.clip(j, 0, len(marks) - 1)]
+        out = np.minimum(np.abs(arc - left), np.abs(arc - right)) <= reach
     out[[0, -1]] = False
     return out
 
@@ -876,12 +863,30 @@ class GeodesicField:
         anchor = navmap._anchor(self.goal)
         self.anchor = anchor if anchor is not None else navmap.world_to_cell(self.goal)
         reach = float(np.linalg.norm(navmap.cell_to_world(*self.anchor) - self.goal))
-        clear = navmap._clearance_to_blocked(self.goal) - 0.5 * cell
-        self.r0 = max(float(np.clip(clear, 0.75 * cell, MAX_SOURCE_RADIUS)), reach + 0.25 * cell)
+        self.r0 = max(self._visible_radius(), 0.75 * cell, reach + 0.25 * cell)
+        """Radius of the exact-distance disc seeding the marching."""
         self._window = ((0, navmap.shape[0]), (0, navmap.shape[1]))
         self.values = self._solve()
         """Geodesic distance at each cell centre (inf outside the goal's component)."""
         self._next: np.ndarray | None = None
+
+    def _visible_radius(self) -> float:
+        """Radius (≤ MAX_SOURCE_RADIUS) of the disc in which the goal sees every centre.
+
+        Half a cell less than the distance to the nearest navigable centre of the goal's
+        component that the goal does not see (masked cells inside the disc are harmless).
+        """
+        nm, g = self.navmap, self.goal
+        k = math.ceil(MAX_SOURCE_RADIUS / nm.cell) + 1
+        iy, ix = nm.world_to_cell(g)
+        y0, x0 = max(iy - k, 0), max(ix - k, 0)
+        cells = np.argwhere(nm.components[y0 : iy + k + 1, x0 : ix + k + 1] == self.component)
+        centres = nm.origin + nm.cell * (cells[:, ::-1] + [x0, y0])
+        d = np.linalg.norm(centres - g, axis=1)
+        near = d <= MAX_SOURCE_RADIUS + nm.cell
+        seen = nm.min_clearance(np.broadcast_to(g, (int(near.sum()), 2)), centres[near])
+        hidden = d[near][seen <= nm.agent_radius]
+        return min(MAX_SOURCE_RADIUS, float(hidden.min()) - 0.5 * nm.cell if len(hidden) else 1e9)
 
     def _solve(self) -> np.ndarray:
         """Fast marching on the goal's component, cropped to its bounding box."""

@@ -171,15 +171,21 @@ def default_max_geom(model: mujoco.MjModel) -> int:
 
 
 @contextmanager
-def _offscreen_settings(model: mujoco.MjModel, width: int, height: int) -> Iterator[None]:
+def _offscreen_settings(
+    model: mujoco.MjModel, width: int, height: int, msaa: bool = False
+) -> Iterator[None]:
     """Temporarily grow the model's offscreen buffer to width×height and turn off MSAA.
+
+    ``msaa=True`` keeps the model's multisampling (what a plain ``mujoco.Renderer`` user gets).
 
     ``MjrContext`` reads these when it is created; restoring them afterwards leaves the
     caller's model as it was.
     """
     g, q = model.vis.global_, model.vis.quality
     saved = (g.offwidth, g.offheight, q.offsamples)
-    g.offwidth, g.offheight, q.offsamples = max(g.offwidth, width), max(g.offheight, height), 0
+    samples = q.offsamples if msaa else 0
+    g.offwidth, g.offheight = max(g.offwidth, width), max(g.offheight, height)
+    q.offsamples = samples
     try:
         yield
     finally:
@@ -306,10 +312,13 @@ class NaiveRenderer:
     """Baseline: ``mujoco.Renderer`` with separate RGB and depth (and semantic) passes per view.
 
     Renders the same images as :class:`RigRenderer` (same groups, flags and MSAA setting);
-    only the method differs.
+    only the method differs. ``msaa=True`` keeps the model's default multisampling, i.e. the
+    path a user of ``mujoco.Renderer`` gets without tuning (reported by the benchmark).
     """
 
-    def __init__(self, model: mujoco.MjModel, rig: CameraRig, *, shadows: bool = False) -> None:
+    def __init__(
+        self, model: mujoco.MjModel, rig: CameraRig, *, shadows: bool = False, msaa: bool = False
+    ) -> None:
         """Create one ``mujoco.Renderer`` of the rig's resolution."""
         self._renderer: mujoco.Renderer | None = None
         self.model = model
@@ -317,7 +326,7 @@ class NaiveRenderer:
         self._cam_ids = rig_camera_ids(model, rig)
         self._k = rig.intrinsics()
         self._far = clip_planes(model)[1]
-        with _offscreen_settings(model, rig.width, rig.height):
+        with _offscreen_settings(model, rig.width, rig.height, msaa=msaa):
             self._renderer = mujoco.Renderer(
                 model, rig.height, rig.width, max_geom=default_max_geom(model)
             )

@@ -614,8 +614,9 @@ class Slot:
     """One line of a room program: place ``category`` with probability ``prob``, ``count`` times.
 
     ``place`` is ``wall`` (back against a wall), ``corner`` or ``center`` (free-standing).
-    ``grow`` raises the upper count by one per :data:`GROW_AREA` m² of room beyond the first
-    (decor fills big rooms).
+    ``grow`` scales the upper count with the room: one more per :data:`GROW_AREA` m² beyond
+    the first, one fewer (never below the lower count) in rooms smaller than that, so decor
+    fills big rooms without crowding small ones.
     """
 
     category: str
