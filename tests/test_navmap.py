@@ -190,6 +190,19 @@ def test_mesh_obstacle_and_excluded_agent_body() -> None:
     assert not blocked.is_navigable((4.0, 2.0))
 
 
+def test_thin_wall_and_capsule_block() -> None:
+    extra = [
+        box("foil", (3.013, 1.0), (0.004, 1.0)),  # 8 mm thick, between cell centres
+        '<geom name="pipe" type="capsule" fromto="4.5 0.5 0.3 5.5 0.5 0.3" size="0.1" group="3"/>',
+    ]
+    nm = build(room_xml(6.0, 2.0, extra))
+    iy, ix = nm.world_to_cell((3.013, 1.0))
+    assert not nm.free[iy, ix] and nm.components.max() == 2
+    assert nm.geodesic((2.0, 1.0), (4.0, 1.0)) == math.inf
+    assert nm.obstacle_distance((5.0, 0.9)) == pytest.approx(0.3, abs=2e-3)  # above the pipe
+    assert nm.obstacle_distance((5.75, 0.5)) == pytest.approx(0.15, abs=2e-3)  # past its end
+
+
 def test_plane_floor_and_missing_floor() -> None:
     walls = "".join(
         box(f"w{i}", c, h)

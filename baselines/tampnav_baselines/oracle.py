@@ -71,6 +71,7 @@ class OraclePolicy:
         max_far: float = 15.0,
         floor_reach: float = 0.15,
         floor_tol: float = 0.02,
+        floor_margin: float = 0.5,
         min_progress: float = 0.25,
         waypoint_distance: float = 1.5,
     ) -> None:
@@ -88,6 +89,7 @@ class OraclePolicy:
         self.max_far = float(max_far)
         self.floor_reach = float(floor_reach)
         self.floor_tol = float(floor_tol)
+        self.floor_margin = float(floor_margin)
         self.min_progress = float(min_progress)
         self.waypoint_distance = float(waypoint_distance)
         self._counts = dict.fromkeys(MODES, 0)
@@ -116,6 +118,11 @@ class OraclePolicy:
 
         s = self._lookaheads(total)
         hit = self._visible(obs, point_along(path, s), farthest=True)
+        floor = self._floor_pixel(obs, path, total)  # (view, px, gain) within the lookahead
+        if floor is not None and (hit is None or floor[2] > s[hit[0]] + self.floor_margin):
+            view, px, gain = floor
+            return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])),
+                             "floor", geo, gain=round(gain, 3))
         mode = "path"
         if hit is None:
             s = np.arange(self.lookahead + self.spacing, min(total, self.max_far), self.spacing)
@@ -129,7 +136,7 @@ class OraclePolicy:
             return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])), mode, geo,
                              lookahead=round(float(s[i]), 3))
         if not self._stalled(geo):
-            floor = self._floor_pixel(obs, path, total)
+            floor = self._floor_pixel(obs, path, total, far=True)
             if floor is not None:
                 view, px, gain = floor
                 return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])),
@@ -185,15 +192,17 @@ class OraclePolicy:
         return (-rank if farthest else rank), view, px
 
     def _floor_pixel(
-        self, obs: PolicyObservation, path: np.ndarray, total: float, stride: int = 2
+        self, obs: PolicyObservation, path: np.ndarray, total: float, *, far: bool = False,
+        stride: int = 2,
     ) -> tuple[int, np.ndarray, float] | None:
         """(view, pixel, gain) of the best visible floor pixel near the path, or None.
 
         A floor point within ``floor_reach`` of the path point at arc length s is about
-        ``total − s`` from the goal along the path; the gain is ``s`` less that distance.
+        ``total − s`` from the goal along the path; its gain is s less that distance. Path
+        points up to ``lookahead`` count, or up to ``max_far`` when ``far``.
         """
         assert obs.depth is not None
-        s = np.arange(0.0, min(total, self.max_far) + 1e-9, 0.05)
+        s = np.arange(0.0, min(total, self.max_far if far else self.lookahead) + 1e-9, 0.05)
         tree = cKDTree(point_along(path, s)[:, :2])
         best: tuple[float, int, np.ndarray] | None = None
         for view in range(len(obs.view_names)):

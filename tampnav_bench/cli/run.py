@@ -41,6 +41,17 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-decisions", type=int, default=50)
     p.add_argument("--step-timeout", type=float, default=60.0,
                    help="seconds a policy may take per decision")
+    g = p.add_argument_group("TAMP-Nav agent (shortcuts for --policy-arg)")
+    g.add_argument("--reasoning", choices=("auto", "dense", "fixed", "never"), default=None,
+                   help="when the agent reasons: model decides (auto), every step, every "
+                        "third step (fixed), never")
+    g.add_argument("--backend", default=None, help="model backend: reference (built-in) or "
+                                                    "openai (any OpenAI-compatible server)")
+    g.add_argument("--model", default=None, help="model name for --backend openai")
+    g.add_argument("--base-url", default=None, help="server URL (default: $OPENAI_BASE_URL)")
+    g.add_argument("--memory", default=None, help="memory mode: at-mem, no-sti, full, uniform")
+    p.add_argument("--record", action="store_true",
+                   help="write a rerun recording per episode under <out>/recordings/")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: runs/<benchmark>/<split>/<policy>-s<seed>)")
     p.add_argument("--no-progress", action="store_true")
@@ -64,8 +75,13 @@ def config_from_args(args: argparse.Namespace, **overrides):
     """The RunConfig for parsed arguments."""
     from tampnav_bench.harness.config import RunConfig
 
+    kwargs = parse_policy_args(args.policy_arg)
+    for key in ("reasoning", "backend", "model", "base_url", "memory"):
+        value = getattr(args, key, None)
+        if value is not None:
+            kwargs[key] = value
     fields = {
-        "policy": args.policy, "policy_kwargs": parse_policy_args(args.policy_arg),
+        "policy": args.policy, "policy_kwargs": kwargs, "record": getattr(args, "record", False),
         "benchmark": args.benchmark, "split": args.split, "limit": args.limit,
         "episodes": tuple(str(e) for e in args.episodes), "seed": args.seed,
         "workers": args.workers, "rig": args.rig, "max_decisions": args.max_decisions,

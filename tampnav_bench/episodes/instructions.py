@@ -613,7 +613,12 @@ class _Writer:
             self.mentions["rooms"].append(v.rooms[0])
         return self.pick(ROOM_WORDS.get(v.type, (v.type.replace("_", " "),)))
 
-    def landmark(self, lm: Landmark, side: str | None = None, ref: str = "path") -> str:
+    def fresh(self, lms: list[Landmark]) -> list[Landmark]:
+        """Landmarks not mentioned yet, and not behind the agent."""
+        said = {m["id"] for m in self.mentions["landmarks"]}
+        return [lm for lm in lms if lm.obj_id not in said and lm.side != "behind"]
+
+    def landmark(self, lm: Landmark, ref: str = "path") -> str:
         obj = self.view.objects[lm.obj_id]
         colour = obj.colour if lm.needs_colour or self.chance(0.7) else None
         rec = {"id": lm.obj_id, "at": lm.at, "side": lm.side, "ref": ref,
@@ -740,8 +745,8 @@ def render_r2r(facts: PathFacts, w: _Writer) -> str:
     clauses = _start_clauses(w, facts)
     first = visits[0]
     if len(visits) > 1:
-        if first.landmarks and w.chance(0.35):
-            clauses.append(_pass_clause(w, w_choice(w, first.landmarks), False))
+        if w.fresh(first.landmarks) and w.chance(0.35):
+            clauses.append(_pass_clause(w, w_choice(w, w.fresh(first.landmarks)), False))
         clauses.append(_exit_clause(w, first, False))
     middle = visits[1:-1]
     if len(middle) > 3:
@@ -756,8 +761,8 @@ def render_r2r(facts: PathFacts, w: _Writer) -> str:
         else:
             tpl = T_THROUGH_HALL if v.type == "hallway" else T_THROUGH
             clauses.append(w.pick(tpl).format(room=w.room(v)))
-        if v.landmarks and w.chance(0.4):
-            clauses.append(_pass_clause(w, w_choice(w, v.landmarks), False))
+        if w.fresh(v.landmarks) and w.chance(0.4):
+            clauses.append(_pass_clause(w, w_choice(w, w.fresh(v.landmarks)), False))
         elif v.turns and w.chance(0.6):
             clauses.append(w.turn(v.turns[-1]))
     last = visits[-1]
@@ -765,11 +770,10 @@ def render_r2r(facts: PathFacts, w: _Writer) -> str:
         clauses.append(_enter_clause(w, last))
     elif last.turns:
         clauses.append(w.turn(last.turns[0]))
-    if last.landmarks and w.chance(0.3) and (facts.stop is None or
-                                              last.landmarks[0].obj_id != facts.stop.obj_id):
-        lm = last.landmarks[0]
-        if facts.stop is None or lm.obj_id != facts.stop.obj_id:
-            clauses.append(_pass_clause(w, lm, False))
+    lms = [lm for lm in w.fresh(last.landmarks)
+           if facts.stop is None or lm.obj_id != facts.stop.obj_id]
+    if lms and w.chance(0.3):
+        clauses.append(_pass_clause(w, lms[0], False))
     clauses.append(_stop_clause(w, facts, False))
     max_per = 2 if len(clauses) <= 6 else 3
     sents = _sentences(clauses, w, max_per)
@@ -800,9 +804,8 @@ def render_rxr(facts: PathFacts, w: _Writer) -> str:
             clauses += start
         else:
             clauses.append(_enter_clause(w, v))
-        lms = [lm for lm in v.landmarks if lm.side != "behind"][:3]
-        if facts.stop is not None and j == len(visits) - 1:
-            lms = [lm for lm in lms if lm.obj_id != facts.stop.obj_id]
+        lms = [lm for lm in w.fresh(v.landmarks)
+               if facts.stop is None or lm.obj_id != facts.stop.obj_id][:3]
         events: list[tuple[int, str, Any]] = [(lm.at, "lm", lm) for lm in lms]
         events += [(t.at, "turn", t) for t in v.turns]
         for _, kind, item in sorted(events, key=lambda e: e[0]):

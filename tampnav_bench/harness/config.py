@@ -38,6 +38,8 @@ class RunConfig:
     """Wall-clock seconds a policy may take for one decision before the episode fails."""
     depth_noise_sigma: float = 0.0
     """Multiplicative noise on the selected pixel's depth, d·ε with ε ~ N(1, σ²) (paper §4)."""
+    record: bool = False
+    """Write a rerun recording per episode (``<out>/recordings/<episode_id>.rrd``)."""
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict of every field."""
@@ -60,7 +62,7 @@ class RunConfig:
     def result_key(self) -> dict[str, Any]:
         """The fields that must match for a resumed run to append to existing results."""
         d = self.to_json()
-        for k in ("workers", "limit", "episodes"):
+        for k in ("workers", "limit", "episodes", "record"):
             d.pop(k)
         return d
 

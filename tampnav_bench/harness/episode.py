@@ -12,7 +12,7 @@ import threading
 import time
 import traceback
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -33,6 +33,24 @@ from tampnav_bench.policies.base import (
     PrivilegedInfo,
 )
 from tampnav_bench.sim.controller import FORWARD_STEP, TURN_ANGLE
+
+
+#: Field values (m) for which metrics recompute the exact geodesic: the field over-reads by at
+#: most ~3 %, so outside this band it cannot flip a 3.0 m threshold.
+EXACT_GEODESIC_BAND = (2.85, 3.25)
+
+
+class EpisodeObserver(Protocol):
+    """Hook for side outputs of an episode (recordings); never changes results."""
+
+    def on_reset(self, env: TampNavEnv, episode: Episode, obs: dict, info: dict) -> None:
+        """Called after the environment is reset on ``episode``."""
+
+    def on_step(self, env: TampNavEnv, decision: dict, obs: dict, info: dict) -> None:
+        """Called after every decision with its record and the new observation."""
+
+    def on_end(self, env: TampNavEnv, record: dict) -> None:
+        """Called with the finished episode record."""
 
 
 class PolicyTimeout(Exception):
@@ -104,9 +122,11 @@ def _describe(act: Any) -> dict[str, Any]:
 class EpisodeRunner:
     """Runs episodes for one policy in one process, reusing the environment across scenes."""
 
-    def __init__(self, cfg: RunConfig, policy_factory) -> None:
+    def __init__(self, cfg: RunConfig, policy_factory,
+                 observer: EpisodeObserver | None = None) -> None:
         self.cfg = cfg
         self.policy_factory = policy_factory
+        self.observer = observer
         self.policy: Policy = policy_factory()
         self.env: TampNavEnv | None = None
         needs = getattr(self.policy, "requires", frozenset())
@@ -120,6 +140,10 @@ class EpisodeRunner:
                                   max_decisions=self.cfg.max_decisions,
                                   render_images=self.needs_images)
         return self.env
+
+    def __call__(self, job: EpisodeJob) -> dict[str, Any]:
+        """Executor entry point: run one job."""
+        return self.run(job)
 
     def close(self) -> None:
         """Free the environment."""
@@ -144,9 +168,11 @@ class EpisodeRunner:
         else:
             env.depth_noise = None
         obs, info = env.reset(seed=policy_seed, options={"scene": ep.scene_id, "task": task})
+        if self.observer is not None:
+            self.observer.on_reset(env, ep, obs, info)
         nav = env.sim.navmap
         field = nav.distance_field(np.array(goal[:2]))
-        d0 = float(field.value(np.array(start[:2])))
+        d0 = float(nav.geodesic(np.array(start[:2]), np.array(goal[:2])))
         to_odom = odom_transform(task.start, task.start_yaw)
 
         decisions: list[dict[str, Any]] = []
@@ -184,7 +210,12 @@ class EpisodeRunner:
                 error, end_reason = f"policy raised {tb}", "policy_error"
                 break
             latency = time.perf_counter() - t0
-            rec: dict[str, Any] = {"step": step, "policy_latency": round(latency, 6)}
+            rec: dict[str, Any] = {
+                "step": step,
+                "policy_latency": round(latency, 6),
+                # World pose (x, y, yaw) at which this decision was taken.
+                "pose": [round(float(c), 4) for c in obs["pose"]],
+            }
             if not isinstance(out, PolicyOutput):
                 action: Any = out
                 rec.update(kind="invalid", reasoned=False, reasoning=None)
@@ -216,6 +247,8 @@ class EpisodeRunner:
             kind = rec.get("kind", "invalid")
             atomic_total += atomic_equivalent(outcome, kind)
             decisions.append(rec)
+            if self.observer is not None:
+                self.observer.on_step(env, rec, obs, info)
             last_outcome = None if outcome is None else {
                 "status": outcome["status"], "collisions": outcome["collisions"]}
             step += 1
@@ -224,8 +257,11 @@ class EpisodeRunner:
                 break
         if error is None and not stop_called and atomic_total >= cfg.max_atomic_steps:
             end_reason = "max_atomic_steps"
-        return self._score(job, env, field, d0, trajectory, decisions, stop_called, end_reason,
-                           error, atomic_total, collisions, time.perf_counter() - t_start)
+        record = self._score(job, env, field, d0, trajectory, decisions, stop_called, end_reason,
+                             error, atomic_total, collisions, time.perf_counter() - t_start)
+        if self.observer is not None:
+            self.observer.on_end(env, record)
+        return record
 
     def _policy_obs(self, step, obs, info, env, to_odom, last_outcome) -> PolicyObservation:
         x, y, yaw = obs["pose"]
@@ -262,12 +298,27 @@ class EpisodeRunner:
             ep.reference_path_mj)
         traj = np.array(trajectory, dtype=float)
         goal = ep.goal_xyz_mj
+        final = traj[-1, :2]
+        nav = env.sim.navmap
+        goal_xy = np.asarray(goal, dtype=float)[:2]
+
+        def geodesic(p: np.ndarray) -> float:
+            # The field is exact in the open and up to ~3 % high behind corners (never low);
+            # use the exact path length where it can decide a metric: at the final position
+            # (NE, SR) and near the 3 m success threshold (OS).
+            p = np.asarray(p, dtype=float)[:2]
+            v = float(field.value(p))
+            lo, hi = EXACT_GEODESIC_BAND
+            if lo <= v <= hi or np.array_equal(p, final):
+                return float(nav.geodesic(p, goal_xy))
+            return v
+
         inp = MetricInput(
             trajectory=traj, reference_path=np.asarray(ref, dtype=float),
             goal=np.asarray(goal, dtype=float), stop_called=stop_called,
             decisions=len(decisions), atomic_steps=atomic_total, collisions=collisions,
             reasoned=tuple(bool(d.get("reasoned")) for d in decisions),
-            geodesic=lambda p: float(field.value(np.asarray(p, dtype=float)[:2])), d0=d0,
+            geodesic=geodesic, d0=d0,
         )
         metrics = compute_all(inp)
         return {

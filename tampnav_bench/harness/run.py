@@ -26,6 +26,7 @@ class WorkerFactory:
     """Picklable recipe for a worker process: builds the policy and the episode runner."""
 
     cfg: RunConfig
+    out: str
 
     def __call__(self) -> EpisodeRunner:
         """A fresh runner (one per process)."""
@@ -36,7 +37,12 @@ class WorkerFactory:
 
         cls = policy_class(self.cfg.policy)
         kwargs = dict(self.cfg.policy_kwargs)
-        return EpisodeRunner(self.cfg, lambda: cls(**kwargs))
+        observer = None
+        if self.cfg.record:
+            from tampnav_bench.analysis.recording import EpisodeRecorder
+
+            observer = EpisodeRecorder(Path(self.out) / "recordings")
+        return EpisodeRunner(self.cfg, lambda: cls(**kwargs), observer=observer)
 
 
 def select_jobs(cfg: RunConfig) -> tuple[list[EpisodeJob], dict[str, Any]]:
@@ -112,7 +118,7 @@ def run(cfg: RunConfig, out: Path, *, progress: bool = True) -> dict[str, Any]:
                unit="ep", disable=not progress, dynamic_ncols=True)
     t0 = time.perf_counter()
     try:
-        for rec in make_executor(cfg.workers).run(WorkerFactory(cfg), todo):
+        for rec in make_executor(cfg.workers).run(WorkerFactory(cfg, str(out)), todo):
             rundir.append(rec)
             records.append(rec)
             n_success += bool(rec["metrics"].get("success"))

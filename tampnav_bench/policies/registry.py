@@ -20,6 +20,7 @@ POLICIES.register("oracle-atomic", "tampnav_baselines.oracle_atomic:OracleAtomic
 POLICIES.register("random", "tampnav_baselines.random_policy:RandomPolicy")
 POLICIES.register("forward", "tampnav_baselines.forward:ForwardPolicy")
 POLICIES.register("blind", "tampnav_baselines.blind:BlindPolicy")
+POLICIES.register("tampnav", "tampnav_bench.agents.tampnav.policy:TampNavPolicy")
 
 _plugins_loaded = False
 
@@ -47,6 +48,11 @@ def policy_class(name: str) -> type:
         if not callable(getattr(cls, method, None)):
             raise RegistryError(f"policy {name!r}: missing method {method}()")
     return cls
+
+
+def policy_requires(policy: Any) -> frozenset[str]:
+    """What an instance needs: its own ``requires`` may narrow the class's (per backend)."""
+    return frozenset(getattr(policy, "requires", frozenset()))
 
 
 def make_policy(name: str, **kwargs: Any):

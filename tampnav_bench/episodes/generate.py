@@ -1,0 +1,572 @@
+"""Generate the procedural VLN-CE benchmarks (``episode-gen-v1``): R2R-style and RxR-style.
+
+A benchmark is a :class:`BenchmarkPlan`: a style and four splits, each a number of episodes
+over a fixed list of generated houses (seed and size class). Seeds come from disjoint ranges
+(train 1000+i, val_unseen 2000+i, test 3000+i) so unseen houses never appear in training;
+val_seen reuses the first train houses. Size classes cycle through :data:`SIZE_CYCLE`
+(half large, 40 % medium, 10 % small) so that long paths exist. A split's episodes are spread
+over its houses in proportion to :data:`SIZE_WEIGHT`.
+
+Per house (one worker each, results merged in house order, so the output is a function of
+the plan alone): one random generator seeded by (benchmark, split, seed); goals are navigable
+cells with some clearance inside a room (val_seen goals come from a cell class that train goals
+never use, so its episodes are disjoint from train); one geodesic field per goal serves several
+starts, drawn from the cells at a target geodesic distance in another room:
+
+* ``r2r``: the reference path is the shortest path; targets 5 + Gamma(2, 2) m (≤ 20 m,
+  mean 9 m) plus a tail (12.5 m to the house's diameter) stratified over the long-horizon bins
+  of :mod:`tampnav_bench.episodes.stats`, from goals near the ends of the house.
+* ``rxr``: most paths go through one or two waypoints (the most open spot of a room other
+  than the start's and the goal's) as concatenated shortest paths, 10-90 % longer than the
+  geodesic, through at least three rooms; paths that retrace themselves are rejected.
+
+Positions are rounded to 0.1 mm in the MuJoCo frame, densified to one location per 0.25 m
+(:func:`tampnav_bench.metrics.densify`), and only then described, so the instruction's
+mentions refer to exactly the locations written to ``{split}_gt.json.gz``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import multiprocessing as mp
+import zlib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+from tampnav_bench.episodes.benchmarks import SPLITS, episodes_root
+from tampnav_bench.episodes.frames import mujoco_to_habitat_pos, wrap_angle
+from tampnav_bench.episodes.instructions import (
+    INSTRUCTION_GENERATOR,
+    HouseView,
+    describe_path,
+    render,
+    tokenize,
+    vocabulary,
+)
+from tampnav_bench.episodes.io import write_episodes, write_ground_truth
+from tampnav_bench.episodes.schema import Episode, GroundTruth, Instruction
+from tampnav_bench.episodes.stats import LONG_BIN_EDGES, long_bin
+from tampnav_bench.metrics import densify
+
+EPISODE_GENERATOR = "episode-gen-v1"
+#: Size class of house i of a split is SIZE_CYCLE[i % 10]: 50 % large, 40 % medium, 10 % small.
+SIZE_CYCLE = ("large", "medium", "large", "medium", "large", "small", "large", "medium",
+              "large", "medium")
+#: Relative number of episodes per house of each size class.
+SIZE_WEIGHT = {"tiny": 0.25, "small": 0.5, "medium": 1.0, "large": 1.5}
+#: R2R-CE pads instruction tokens to this length with PAD (0).
+TOKEN_LENGTH = 200
+#: Decimals kept for positions (metres): 0.1 mm.
+DECIMALS = 4
+#: Smallest clearance (metres to the nearest obstacle) of a start or goal cell.
+MIN_CLEARANCE = 0.25
+#: Starts and goals lie at least this far inside their room's walls.
+ROOM_INSET = 0.25
+#: Waypoint paths with a sharper turn than this (radians) are rejected (no doubling back).
+MAX_WAYPOINT_TURN = math.radians(130)
+
+
+@dataclass(frozen=True)
+class Sampling:
+    """Path-length targets of a style (metres): ``offset + Gamma(shape, scale)`` up to ``cap``."""
+
+    offset: float
+    shape: float
+    scale: float
+    cap: float
+    min_length: float
+    tail_prob: float
+    starts_per_goal: int
+    #: Probabilities of 0, 1 and 2 waypoints (rxr); r2r always uses 0.
+    waypoints: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    detour: tuple[float, float] = (1.1, 1.9)
+    max_length: float = 70.0
+
+
+SAMPLING = {
+    "r2r": Sampling(5.0, 2.0, 2.0, 20.0, 4.0, 0.08, 3),
+    "rxr": Sampling(6.0, 2.0, 2.5, 30.0, 5.0, 0.06, 3, waypoints=(0.2, 0.55, 0.25)),
+}
+
+
+@dataclass(frozen=True)
+class SplitPlan:
+    """One split: its episode count and houses ``(seed, size)``; ``seen`` = val_seen goals."""
+
+    name: str
+    n_episodes: int
+    houses: tuple[tuple[int, str], ...]
+    seen: bool = False
+
+    @property
+    def scene_ids(self) -> list[str]:
+        """Generated scene ids of the houses, in plan order."""
+        from tampnav_bench.scenes.procgen import GENERATOR_VERSION
+        from tampnav_bench.scenes.spec import scene_id_for
+
+        return [scene_id_for(GENERATOR_VERSION, size, seed) for seed, size in self.houses]
+
+    def allocation(self) -> list[int]:
+        """Episodes per house, proportional to SIZE_WEIGHT (largest remainders win)."""
+        w = np.array([SIZE_WEIGHT[size] for _, size in self.houses], dtype=float)
+        exact = self.n_episodes * w / w.sum()
+        base = np.floor(exact).astype(int)
+        order = sorted(range(len(w)), key=lambda i: (-(exact[i] - base[i]), i))
+        for i in order[: self.n_episodes - int(base.sum())]:
+            base[i] += 1
+        return base.tolist()
+
+
+@dataclass(frozen=True)
+class BenchmarkPlan:
+    """A benchmark: id, style (``r2r``/``rxr``), splits, and a description for the manifest."""
+
+    benchmark_id: str
+    style: str
+    splits: tuple[SplitPlan, ...]
+    description: str = ""
+    version: str = "v1"
+    sampling: Sampling | None = field(default=None, compare=False)
+
+    def split(self, name: str) -> SplitPlan:
+        """The split called ``name``."""
+        for s in self.splits:
+            if s.name == name:
+                return s
+        raise KeyError(f"benchmark {self.benchmark_id!r} has no split {name!r}")
+
+
+def houses(base_seed: int, n: int) -> tuple[tuple[int, str], ...]:
+    """``n`` houses with seeds ``base_seed + i`` and sizes from SIZE_CYCLE."""
+    return tuple((base_seed + i, SIZE_CYCLE[i % len(SIZE_CYCLE)]) for i in range(n))
+
+
+def _plan(bid: str, style: str, sizes: tuple[int, int, int, int], text: str) -> BenchmarkPlan:
+    train = houses(1000, 61)
+    return BenchmarkPlan(
+        bid,
+        style,
+        (
+            SplitPlan("train", sizes[0], train),
+            SplitPlan("val_seen", sizes[1], train[:53], seen=True),
+            SplitPlan("val_unseen", sizes[2], houses(2000, 11)),
+            SplitPlan("test", sizes[3], houses(3000, 18)),
+        ),
+        text,
+    )
+
+
+BENCHMARKS: dict[str, BenchmarkPlan] = {
+    "r2r-proc-v1": _plan(
+        "r2r-proc-v1", "r2r", (10819, 778, 1839, 3408),
+        "R2R-CE-sized episodes on procedural houses: shortest-path references (mean about "
+        "10 m, long tail to the house diameter), coarse generated instructions.",
+    ),
+    "rxr-proc-v1": _plan(
+        "rxr-proc-v1", "rxr", (6000, 700, 1500, 2000),
+        "RxR-style episodes on the same houses: longer paths through one or two waypoints "
+        "(not always shortest), fine-grained generated guide instructions (en-US).",
+    ),
+}
+
+
+# --------------------------------------------------------------------------- one house
+
+
+def _rnd(a: np.ndarray) -> np.ndarray:
+    return np.round(np.asarray(a, dtype=float), DECIMALS) + 0.0
+
+
+def _length(path: np.ndarray) -> float:
+    """Length of a polyline (N×2 or N×3), metres."""
+    return float(np.linalg.norm(np.diff(np.asarray(path, dtype=float), axis=0), axis=1).sum())
+
+
+def expert_actions(locs: np.ndarray, start_yaw: float, turn_deg: float = 15.0) -> list[int]:
+    """VLN-CE actions that follow ``locs`` (N×2+, MuJoCo): turns to each next point, FORWARD.
+
+    Turns are whole multiples of ``turn_deg`` (2 = LEFT, counter-clockwise; 3 = RIGHT); one
+    FORWARD (1) per location step, then STOP (0).
+    """
+    step = math.radians(turn_deg)
+    yaw, acts = start_yaw, []
+    for a, b in zip(locs[:-1], locs[1:]):
+        want = math.atan2(b[1] - a[1], b[0] - a[0])
+        k = round(wrap_angle(want - yaw) / step)
+        acts += [2 if k > 0 else 3] * abs(k)
+        yaw = wrap_angle(yaw + k * step)
+        acts.append(1)
+    acts.append(0)
+    return acts
+
+
+def self_overlap(locs: np.ndarray, gap: int = 8, tol: float = 0.3) -> float:
+    """Metres of path that come within ``tol`` of the path at least ``gap`` locations earlier."""
+    xy = np.asarray(locs, dtype=float)[:, :2]
+    n = len(xy)
+    if n <= gap:
+        return 0.0
+    d = cdist(xy, xy)
+    i, j = np.indices(d.shape)
+    d[j > i - gap] = np.inf
+    return float((d.min(axis=1) < tol).sum() * 0.25)
+
+
+@dataclass(frozen=True)
+class HouseJob:
+    """Work for one worker: episodes of one split on one house."""
+
+    benchmark_id: str
+    style: str
+    split: str
+    seed: int
+    scene_id: str
+    n: int
+    seen: bool
+
+
+def _rng(job: HouseJob) -> np.random.Generator:
+    tags = [zlib.crc32(t.encode()) for t in (job.benchmark_id, job.split)]
+    return np.random.default_rng([*tags, job.seed])
+
+
+class _House:
+    """Navigable cells, rooms and fields of one house, and the episode sampler on them."""
+
+    def __init__(self, job: HouseJob, sampling: Sampling) -> None:
+        from tampnav_bench.scenes.scene import get_scene
+
+        scene = get_scene(job.scene_id)
+        self.job, self.s = job, sampling
+        self.nm = scene.navmap()
+        self.view = HouseView.from_scene(scene)
+        self.rng = _rng(job)
+        nm = self.nm
+        comp = nm.largest_component()
+        mask = (nm.components == comp) & (nm.obstacle_dist >= MIN_CLEARANCE)
+        iy, ix = np.nonzero(mask)
+        xy = nm.origin + nm.cell * np.column_stack([ix, iy])
+        room = self.view.rooms_at(xy, inset=ROOM_INSET)
+        keep = room >= 0
+        self.iy, self.ix, self.xy, self.room = iy[keep], ix[keep], xy[keep], room[keep]
+        cls0 = (self.iy * 7 + self.ix) % 5 == 0
+        self.goal_ok = cls0 if job.seen else ~cls0
+        self.bin_use = np.zeros(len(LONG_BIN_EDGES), dtype=int)
+        self._anchors: tuple[list[int], list[Any], np.ndarray] | None = None
+        self._extreme: np.ndarray | None = None
+
+    def values(self, fld: Any) -> np.ndarray:
+        """Field values at the candidate cells."""
+        return fld.values[self.iy, self.ix]
+
+    def extreme_goals(self) -> np.ndarray:
+        """Goal-class cells near either end of the house (double sweep of geodesic fields)."""
+        if self._extreme is None:
+            first = self.nm.distance_field(self.xy[int(self.rng.integers(len(self.xy)))])
+            a = int(np.argmax(np.where(np.isfinite(v := self.values(first)), v, -1)))
+            e = self.values(self.nm.distance_field(self.xy[a]))
+            e = np.where(np.isfinite(e), e, 0.0)
+            far = (e >= 0.85 * e.max()) | (e <= 0.15 * e.max())
+            self._extreme = np.flatnonzero(far & self.goal_ok)
+        return self._extreme
+
+    def anchors(self) -> tuple[list[int], list[Any], np.ndarray]:
+        """Waypoint candidates: per room but hallways, its most open cell and a random one.
+
+        Returns the cells, their geodesic fields and the matrix ``D[i, j]`` of geodesic
+        distances from anchor i to anchor j.
+        """
+        if self._anchors is None:
+            clear = self.nm.obstacle_dist[self.iy, self.ix]
+            cells: list[int] = []
+            for r in np.unique(self.room):
+                if self.view.room_types[int(r)] == "hallway":
+                    continue
+                idx = np.flatnonzero(self.room == r)
+                cells += [int(idx[np.argmax(clear[idx])]), int(idx[self.rng.integers(len(idx))])]
+            fields = [self.nm.distance_field(self.xy[c]) for c in cells]
+            dist = np.array([[f.values[self.iy[c], self.ix[c]] for f in fields] for c in cells])
+            self._anchors = (cells, fields, dist)
+        return self._anchors
+
+    def target(self, tail: bool, reach: float) -> float | None:
+        """A target geodesic distance (metres) for the next start."""
+        s = self.s
+        if not tail:
+            while True:
+                d = s.offset + self.rng.gamma(s.shape, s.scale)
+                if d <= s.cap:
+                    return float(d)
+        edges = [*LONG_BIN_EDGES, math.inf]
+        ok = [b for b in range(len(LONG_BIN_EDGES)) if edges[b] + 0.5 < reach]
+        if not ok:
+            return None
+        least = min(self.bin_use[b] for b in ok)
+        b = [b for b in ok if self.bin_use[b] == least][0]
+        hi = min(edges[b + 1], reach - 0.25)
+        return float(self.rng.uniform(edges[b], hi))
+
+    def run(self) -> list[dict[str, Any]]:
+        """All episodes of the job (dicts of raw fields, ids assigned by the caller)."""
+        out: list[dict[str, Any]] = []
+        attempts = 0
+        goals = np.flatnonzero(self.goal_ok)
+        while len(out) < self.job.n and attempts < 60 * self.job.n + 100:
+            tail = bool(self.rng.random() < self.s.tail_prob)
+            pool = self.extreme_goals() if tail and len(self.extreme_goals()) else goals
+            g = int(pool[self.rng.integers(len(pool))])
+            fld = self.nm.distance_field(self.xy[g])
+            vals = self.values(fld)
+            reach = float(np.max(np.where(np.isfinite(vals), vals, 0.0)))
+            other = self.room != self.room[g]
+            for _ in range(self.s.starts_per_goal):
+                if len(out) >= self.job.n:
+                    break
+                attempts += 1
+                d = self.target(tail, reach)
+                if d is None:
+                    break
+                ok = np.flatnonzero(other & (np.abs(vals - d) < 0.5))
+                if not len(ok):
+                    continue
+                st = int(ok[self.rng.integers(len(ok))])
+                ep = self.episode(st, g, fld)
+                if ep is not None:
+                    out.append(ep)
+                    b = long_bin(ep["path_length"])
+                    if b is not None:
+                        self.bin_use[b] += 1
+        if len(out) < self.job.n:
+            raise RuntimeError(
+                f"{self.job.scene_id}: made {len(out)} of {self.job.n} episodes "
+                f"({self.job.benchmark_id} {self.job.split})"
+            )
+        return out
+
+    def _waypoints(self, st: int, g: int, geo: float) -> list[list[int]]:
+        """Up to three waypoint choices (anchor indices) for an rxr path, best first."""
+        p = np.asarray(self.s.waypoints)
+        k = int(self.rng.choice(3, p=p / p.sum()))
+        if k == 0:
+            return []
+        cells, fields, dist = self.anchors()
+        s_d = np.array([f.values[self.iy[st], self.ix[st]] for f in fields])
+        g_d = np.array([f.values[self.iy[g], self.ix[g]] for f in fields])
+        room = self.room[cells]
+        usable = (room != self.room[g]) & (np.asarray(cells) != st)
+        lo, hi = self.s.detour[0] * geo, min(self.s.detour[1] * geo, self.s.max_length)
+        if k == 1:
+            total = s_d + g_d
+            ok = usable & (total >= lo) & (total <= hi)
+            choice = [[int(i)] for i in np.flatnonzero(ok)]
+        else:
+            total = s_d[:, None] + dist + g_d[None, :]
+            ok = (usable[:, None] & usable[None, :] & (room[:, None] != room[None, :])
+                  & (total >= lo) & (total <= hi))
+            choice = [[int(i), int(j)] for i, j in zip(*np.nonzero(ok))]
+        if not choice:
+            return []
+        pick = self.rng.permutation(len(choice))[:3]
+        return [choice[i] for i in pick]
+
+    def episode(self, st: int, g: int, fld: Any) -> dict[str, Any] | None:
+        """One episode from start cell ``st`` to goal cell ``g`` (None when rejected)."""
+        nm, style = self.nm, self.job.style
+        start, goal = self.xy[st], self.xy[g]
+        if nm.component(start) != nm.component(goal) or nm.component(start) == 0:
+            return None
+        direct = fld.path_from(start)
+        if direct is None:
+            return None
+        geo = _length(_rnd(direct))
+        if geo < self.s.min_length:
+            return None
+        options = self._waypoints(st, g, geo) if style == "rxr" else []
+        for wps in options or [[]]:
+            pieces = [direct]
+            if wps:
+                cells, fields, _ = self.anchors()
+                pts = [start, *(self.xy[cells[i]] for i in wps)]
+                pieces = [f.path_from(p) for p, f in zip(pts, [*(fields[i] for i in wps), fld])]
+                if any(p is None for p in pieces):
+                    continue
+            ep = self._finish(pieces, geo)
+            if ep is not None:
+                return ep
+        return None
+
+    def _finish(self, pieces: list[np.ndarray], geo: float) -> dict[str, Any] | None:
+        """Densify, check and describe a path made of ``pieces``; None when rejected."""
+        style = self.job.style
+        path = np.vstack([pieces[0], *(p[1:] for p in pieces[1:])])
+        path = _rnd(np.column_stack([path, np.zeros(len(path))]))
+        path = path[np.r_[True, np.any(np.diff(path, axis=0) != 0, axis=1)]]
+        length = _length(path)
+        if length > self.s.max_length:
+            return None
+        locs = _rnd(densify(path))
+        yaw = float(self.rng.uniform(-math.pi, math.pi))
+        facts = describe_path(self.view, locs, yaw, style)
+        if len(pieces) > 1:
+            doors = [v.entry_door for v in facts.visits[1:] if v.entry_door is not None]
+            turns = [t for v in facts.visits for t in (*v.turns, v.entry_turn) if t is not None]
+            if (len(doors) != len(set(doors)) or self_overlap(locs) > 0
+                    or any(abs(t.angle) > MAX_WAYPOINT_TURN for t in turns)):
+                return None
+        text, mentions = render(facts, self.view, style, self.rng)
+        return {
+            "start": path[0], "yaw": yaw, "goal": path[-1], "path": path, "locations": locs,
+            "geodesic": round(geo, DECIMALS), "path_length": round(length, DECIMALS),
+            "text": text, "mentions": mentions, "actions": expert_actions(locs, yaw),
+        }
+
+
+def house_episodes(job: HouseJob, sampling: Sampling | None = None) -> list[dict[str, Any]]:
+    """The raw episodes of one house job (the unit of parallel work)."""
+    return _House(job, sampling or SAMPLING[job.style]).run()
+
+
+def _job_entry(args: tuple[HouseJob, Sampling | None]) -> list[dict[str, Any]]:
+    return house_episodes(*args)
+
+
+# --------------------------------------------------------------------------- a split
+
+
+def _episode(style: str, eid: int, job: HouseJob, raw: dict[str, Any],
+             index: dict[str, int]) -> tuple[Episode, GroundTruth]:
+    tokens = [index.get(t, 1) for t in tokenize(raw["text"])][:TOKEN_LENGTH]
+    if style == "r2r":
+        instruction = Instruction(raw["text"], instruction_tokens=tuple(
+            tokens + [0] * (TOKEN_LENGTH - len(tokens))))
+        info = {"geodesic_distance": raw["geodesic"], "mentions": raw["mentions"]}
+        episode_id: str | int = eid
+    else:
+        instruction = Instruction(raw["text"], instruction_id=eid, language="en-US")
+        info = {"role": "guide", "geodesic_distance": raw["geodesic"],
+                "path_length": raw["path_length"], "mentions": raw["mentions"]}
+        episode_id = str(eid)
+    ep = Episode.from_mujoco(
+        episode_id=episode_id, trajectory_id=eid, scene_id=job.scene_id,
+        start_xyz=raw["start"], start_yaw=raw["yaw"], goal_xyz=raw["goal"],
+        reference_path=raw["path"], instruction=instruction, info=info,
+    )
+    locs = mujoco_to_habitat_pos(raw["locations"]).tolist()
+    gt = GroundTruth(tuple(raw["actions"]), len(locs) - 1, tuple(map(tuple, locs)))
+    return ep, gt
+
+
+def jobs_for(plan: BenchmarkPlan, split: SplitPlan) -> list[HouseJob]:
+    """The per-house jobs of one split."""
+    return [
+        HouseJob(plan.benchmark_id, plan.style, split.name, seed, sid, n, split.seen)
+        for (seed, _), sid, n in zip(split.houses, split.scene_ids, split.allocation())
+        if n > 0
+    ]
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def write_split(
+    plan: BenchmarkPlan, split: SplitPlan, results: list[list[dict[str, Any]]],
+    jobs: list[HouseJob], out: Path,
+) -> dict[str, Any]:
+    """Write one split's two files from its per-house results; return its manifest entry."""
+    vocab = vocabulary()
+    index = {w: i for i, w in enumerate(vocab)}
+    episodes, gts = [], {}
+    base = SPLITS.index(split.name) * 100_000 if split.name in SPLITS else 0
+    for job, raws in zip(jobs, results):
+        for raw in raws:
+            eid = base + len(episodes) + 1
+            ep, gt = _episode(plan.style, eid, job, raw, index)
+            episodes.append(ep)
+            gts[ep.episode_id] = gt
+    extra = {}
+    if plan.style == "r2r":
+        extra["instruction_vocab"] = {
+            "word_list": vocab, "word2idx_dict": index, "num_vocab": len(vocab),
+            "PAD_INDEX": 0, "UNK_INDEX": 1,
+        }
+    f, gf = out / f"{split.name}.json.gz", out / f"{split.name}_gt.json.gz"
+    write_episodes(f, episodes, extra)
+    write_ground_truth(gf, gts)
+    return {
+        "file": f.name, "gt_file": gf.name, "file_sha256": _sha(f), "gt_file_sha256": _sha(gf),
+        "houses": [j.scene_id for j in jobs], "n_episodes": len(episodes),
+        "house_sizes": dict(sorted(_count(size for _, size in split.houses).items())),
+    }
+
+
+def _count(items: Iterable[str]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for i in items:
+        out[i] = out.get(i, 0) + 1
+    return out
+
+
+def build_benchmark(
+    plan: BenchmarkPlan | str,
+    out_root: Path | None = None,
+    processes: int = 2,
+    splits: Iterable[str] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> Path:
+    """Generate a benchmark's split files and ``benchmark.json`` under ``out_root/<id>/``.
+
+    ``out_root`` defaults to :func:`episodes_root`; ``splits`` to all of the plan's. Houses
+    are processed by ``processes`` workers (1: in this process). Returns the folder.
+    """
+    from tampnav_bench.scenes.procgen import GENERATOR_VERSION
+
+    if isinstance(plan, str):
+        if plan not in BENCHMARKS:
+            raise KeyError(f"unknown benchmark {plan!r}; known: {', '.join(BENCHMARKS)}")
+        plan = BENCHMARKS[plan]
+    out = Path(out_root if out_root is not None else episodes_root()) / plan.benchmark_id
+    out.mkdir(parents=True, exist_ok=True)
+    wanted = list(splits) if splits is not None else [s.name for s in plan.splits]
+    todo = [plan.split(name) for name in wanted]
+    all_jobs = [(sp, jobs_for(plan, sp)) for sp in todo]
+    flat = [(j, plan.sampling) for _, js in all_jobs for j in js]
+    if processes > 1:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(processes) as pool:
+            results = list(pool.imap(_job_entry, flat, chunksize=1))
+    else:
+        results = [_job_entry(a) for a in flat]
+    mpath = out / "benchmark.json"
+    manifest: dict[str, Any] = json.loads(mpath.read_text()) if mpath.is_file() else {}
+    manifest.update({
+        "benchmark_id": plan.benchmark_id,
+        "style": plan.style,
+        "version": plan.version,
+        "description": plan.description,
+        "generators": {"house": GENERATOR_VERSION, "episode": EPISODE_GENERATOR,
+                       "instruction": INSTRUCTION_GENERATOR},
+        "regenerate": f"tampnav-bench episodes build --benchmark {plan.benchmark_id}",
+        "house_seeds": "train 1000+i, val_seen = first train houses, val_unseen 2000+i, "
+                       "test 3000+i; size class SIZE_CYCLE[i % 10] (5 large, 4 medium, 1 small)",
+        "language": "en-US",
+    })
+    manifest.setdefault("splits", {})
+    k = 0
+    for sp, js in all_jobs:
+        res = results[k : k + len(js)]
+        k += len(js)
+        manifest["splits"][sp.name] = write_split(plan, sp, res, js, out)
+        if log:
+            log(f"{plan.benchmark_id} {sp.name}: {manifest['splits'][sp.name]['n_episodes']} "
+                f"episodes over {len(js)} houses")
+    manifest["splits"] = {s: manifest["splits"][s] for s in SPLITS if s in manifest["splits"]}
+    mpath.write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
+    return out
