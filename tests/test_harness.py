@@ -24,7 +24,8 @@ SCENES = ("house-gen-v1-tiny-s0000", "house-gen-v1-tiny-s0001")
 @pytest.fixture(autouse=True)
 def _importable_test_policies(monkeypatch):
     monkeypatch.syspath_prepend(str(TESTS))
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    path = os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])
+    monkeypatch.setenv("PYTHONPATH", path)
 
 
 @pytest.fixture(scope="module")

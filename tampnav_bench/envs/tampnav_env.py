@@ -57,6 +57,7 @@ from tampnav_bench.envs.actions import (
     parse_action,
 )
 from tampnav_bench.errors import InvalidActionError
+from tampnav_bench.metrics import SUCCESS_DISTANCE
 from tampnav_bench.scenes.mjcf import ZFAR_M
 from tampnav_bench.scenes.scene import Scene, get_scene
 from tampnav_bench.sim.agent import AgentSpec
@@ -67,7 +68,6 @@ from tampnav_bench.sim.simulator import Observation, Simulator
 DEFAULT_SCENE = "house-gen-v1-tiny-s0000"
 #: Bound of the pose/odometry boxes in metres (any house fits; keeps the spaces finite).
 POSE_LIMIT = 1.0e4
-SUCCESS_DISTANCE = 3.0
 SUCCESS_BONUS = 5.0
 
 

@@ -32,6 +32,7 @@ import json
 import math
 import multiprocessing as mp
 import zlib
+from collections import Counter
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -86,7 +87,7 @@ class Sampling:
     starts_per_goal: int
     #: Probabilities of 0, 1 and 2 waypoints (rxr); r2r always uses 0.
     waypoints: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    detour: tuple[float, float] = (1.1, 1.9)
+    detour: tuple[float, float] = (1.08, 1.9)
     max_length: float = 70.0
 
 
@@ -260,6 +261,11 @@ class _House:
         self.goal_ok = cls0 if job.seen else ~cls0
         self.bin_use = np.zeros(len(LONG_BIN_EDGES), dtype=int)
         self._anchors: tuple[list[int], list[Any], np.ndarray] | None = None
+        doors = Counter(r for d in self.view.spec.doors for r in d.rooms)
+        #: Rooms a path can pass through without doubling back (two doors or more).
+        self.through_rooms = np.array(
+            [i for i, n in enumerate(self.view.room_names)
+             if doors[n] >= 2 and self.view.room_types[i] != "hallway"], dtype=int)
         self._extreme: np.ndarray | None = None
 
     def values(self, fld: Any) -> np.ndarray:
@@ -360,7 +366,9 @@ class _House:
         s_d = np.array([f.values[self.iy[st], self.ix[st]] for f in fields])
         g_d = np.array([f.values[self.iy[g], self.ix[g]] for f in fields])
         room = self.room[cells]
-        usable = (room != self.room[g]) & (np.asarray(cells) != st)
+        through = np.isin(room, self.through_rooms)
+        ends = (room == self.room[st]) | (room == self.room[g])
+        usable = (through | ends) & (np.asarray(cells) != st) & (np.asarray(cells) != g)
         lo, hi = self.s.detour[0] * geo, min(self.s.detour[1] * geo, self.s.max_length)
         if k == 1:
             total = s_d + g_d

@@ -34,7 +34,6 @@ from tampnav_bench.policies.base import (
 )
 from tampnav_bench.sim.controller import FORWARD_STEP, TURN_ANGLE
 
-
 #: Field values (m) for which metrics recompute the exact geodesic: the field over-reads by at
 #: most ~3 %, so outside this band it cannot flip a 3.0 m threshold.
 EXACT_GEODESIC_BAND = (2.85, 3.25)

@@ -76,14 +76,18 @@ def select_jobs(cfg: RunConfig) -> tuple[list[EpisodeJob], dict[str, Any]]:
 
 
 def ensure_scenes(scene_ids: list[str], progress: bool = True) -> None:
-    """Build every scene the jobs need that is not on disk yet (shows progress)."""
+    """Build (or rebuild stale cached copies of) every scene the jobs need.
+
+    Done before workers start, so parallel workers never race to build the same house.
+    """
     from tqdm import tqdm
 
     from tampnav_bench.scenes.scene import get_scene, scene_path
 
-    missing = sorted({s for s in scene_ids if scene_path(s) is None})
-    for sid in tqdm(missing, desc="building houses", disable=not progress or not missing,
-                    unit="house"):
+    unique = sorted(set(scene_ids))
+    missing = sum(scene_path(s) is None for s in unique)
+    for sid in tqdm(unique, desc=f"preparing houses ({missing} to build)", unit="house",
+                    disable=not progress or not missing):
         get_scene(sid)
 
 

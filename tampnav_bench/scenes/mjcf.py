@@ -2,7 +2,7 @@
 
 Visual and collision geometry are separate (see the group table in ``sim/agent.py``):
 
-* structure visuals: per room one merged, textured mesh each for walls, floor and ceiling;
+* structure visuals: one merged, textured mesh per (walls/floor/ceiling, material);
 * furniture visuals: merged per colour for RGB (few draw calls) and once more per instance
   (semantic pass only, so segmentation knows instances);
 * collision: boxes for walls, floors and box parts, cylinders for cylinder parts, CoACD
@@ -28,7 +28,7 @@ from tampnav_bench.sim.agent import (
     GROUP_STRUCTURE,
 )
 
-BUILDER_VERSION = "mjcf-v1"
+BUILDER_VERSION = "mjcf-v2"  # bump on any change to the files written
 #: The model's statistic extent is pinned so znear/zfar mean fixed metric distances.
 STAT_EXTENT = 10.0
 ZNEAR_M = 0.02
@@ -82,25 +82,30 @@ def _touches_other_wall(spec: HouseSpec, w: Wall, p: np.ndarray) -> bool:
 
 
 class _Structure:
-    """Per-room mesh builders for walls, floor and ceiling."""
+    """Structure mesh builders keyed by (kind, material).
+
+    Rooms sharing a material share a mesh, so a house draws a few dozen structure geoms
+    however many rooms it has.
+    """
 
     def __init__(self, spec: HouseSpec) -> None:
         self.spec = spec
-        self.walls = {r.name: mh.MeshBuilder() for r in spec.rooms}
-        self.floors = {r.name: mh.MeshBuilder() for r in spec.rooms}
-        self.ceilings = {r.name: mh.MeshBuilder() for r in spec.rooms}
+        self.builders: dict[tuple[str, str], mh.MeshBuilder] = {}
         self.tiles = {m.name: m.tile for m in spec.materials}
+
+    def _builder(self, kind: str, material: str) -> mh.MeshBuilder:
+        return self.builders.setdefault((kind, material), mh.MeshBuilder())
 
     def add_room_slabs(self, room: Room) -> None:
         xy = np.array(room.polygon)
         lo, hi = xy.min(axis=0), xy.max(axis=0)
         h = self.spec.wall_height
-        for builder, z0, mat in (
-            (self.floors[room.name], -SLAB, room.floor_material),
-            (self.ceilings[room.name], h, room.ceiling_material),
+        for kind, z0, mat in (
+            ("floor", -SLAB, room.floor_material),
+            ("ceiling", h, room.ceiling_material),
         ):
             v = mh.box_corners(np.array([lo[0], lo[1], z0]), np.array([hi[0], hi[1], z0 + SLAB]))
-            builder.add(v, mh.BOX_FACES, mh.floor_uv(v, self.tiles[mat]))
+            self._builder(kind, mat).add(v, mh.BOX_FACES, mh.floor_uv(v, self.tiles[mat]))
 
     def add_wall_side(
         self, room: Room, p0: np.ndarray, p1: np.ndarray, normal: np.ndarray, half_t: float,
@@ -115,7 +120,9 @@ class _Structure:
         top[:, 2] = z1
         v = np.vstack([base, top])
         tile = self.tiles[room.wall_material]
-        self.walls[room.name].add(v, _oriented_faces(v), mh.slab_uv(v, d, tile))
+        self._builder("walls", room.wall_material).add(
+            v, _oriented_faces(v), mh.slab_uv(v, d, tile)
+        )
 
 
 def _oriented_faces(v: np.ndarray) -> np.ndarray:
@@ -209,22 +216,15 @@ def write_scene_mjcf(spec: HouseSpec, out_dir: Path) -> tuple[HouseSpec, dict[st
         )
 
     structure = _structure_meshes(spec)
-    for room in spec.rooms:
-        for kind, builder, mat in (
-            ("walls", structure.walls[room.name], room.wall_material),
-            ("floor", structure.floors[room.name], room.floor_material),
-            ("ceiling", structure.ceilings[room.name], room.ceiling_material),
-        ):
-            if builder.empty:
-                continue
-            name = f"room_{room.name}_{kind}"
-            (mesh_dir / f"{name}.obj").write_text(builder.to_obj(with_uv=True))
-            asset_xml.append(f'<mesh name="{name}" file="{name}.obj"/>')
-            geom_xml.append(
-                f'<geom name="{name}" type="mesh" mesh="{name}" material="mat_{mat}" '
-                f'group="{GROUP_STRUCTURE}" contype="0" conaffinity="0"/>'
-            )
-            roles[name] = "wall" if kind == "walls" else kind
+    for (kind, mat), builder in sorted(structure.builders.items()):
+        name = f"struct_{kind}_{mat}"
+        (mesh_dir / f"{name}.obj").write_text(builder.to_obj(with_uv=True))
+        asset_xml.append(f'<mesh name="{name}" file="{name}.obj"/>')
+        geom_xml.append(
+            f'<geom name="{name}" type="mesh" mesh="{name}" material="mat_{mat}" '
+            f'group="{GROUP_STRUCTURE}" contype="0" conaffinity="0"/>'
+        )
+        roles[name] = "wall" if kind == "walls" else kind
 
     # Collision: floors (support, never touched by the agent), walls, lintels.
     for room in spec.rooms:

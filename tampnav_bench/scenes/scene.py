@@ -182,6 +182,14 @@ def scene_path(scene_id: str) -> Path | None:
     return None
 
 
+def _stale_cache_entry(scene: Scene) -> bool:
+    """A cached (not committed) scene written by an older MJCF builder is rebuilt."""
+    from tampnav_bench.scenes.mjcf import BUILDER_VERSION
+
+    in_cache = scene.path.resolve().is_relative_to((cache_dir() / "scenes").resolve())
+    return in_cache and scene.manifest.get("builder") != BUILDER_VERSION
+
+
 def get_scene(name: str | Path, *, build: bool = True) -> Scene:
     """Resolve a scene by folder path or id; generated ids are built into the cache if absent."""
     p = Path(name)
@@ -189,7 +197,9 @@ def get_scene(name: str | Path, *, build: bool = True) -> Scene:
         return load_scene(p)
     found = scene_path(str(name))
     if found is not None:
-        return load_scene(found)
+        scene = load_scene(found)
+        if not _stale_cache_entry(scene):
+            return scene
     m = _GENERATED_ID.match(str(name))
     if m is None:
         raise SceneError(
@@ -205,4 +215,5 @@ def get_scene(name: str | Path, *, build: bool = True) -> Scene:
             f"scene {name!r} needs generator {m['gen']}, this version has {GENERATOR_VERSION}"
         )
     spec = generate_house(int(m["seed"]), m["size"])
-    return load_scene(build_scene(spec, cache_dir() / "scenes" / spec.scene_id))
+    out = cache_dir() / "scenes" / spec.scene_id
+    return load_scene(build_scene(spec, out, overwrite=out.exists()))
