@@ -140,6 +140,33 @@ def point_along(path: np.ndarray, s: np.ndarray | float) -> np.ndarray:
     return out[0] if np.ndim(s) == 0 else out
 
 
+def straight_reach(path: np.ndarray, max_length: float, tol: float = 0.05) -> float:
+    """Arc length of the farthest point, within ``max_length``, that a straight chord reaches.
+
+    The chord from ``path[0]`` to the point at arc length s may leave the polyline by at most
+    ``tol`` (measured at the polyline's vertices); on a taut shortest path this stops at the
+    first corner, so heading for that point never cuts the corner.
+    """
+    p = np.asarray(path, dtype=np.float64)[:, :2]
+    cum = path_arclength(p)
+    if len(p) < 2 or cum[-1] <= 0:
+        return 0.0
+    s_max = min(float(max_length), float(cum[-1]))
+    candidates = np.append(cum[(cum > 0) & (cum < s_max)], s_max)
+    best = float(candidates[0])
+    for s in candidates:
+        end = point_along(p, s)
+        inner = p[(cum > 0) & (cum < s)]
+        if len(inner):
+            d = end - p[0]
+            n = float(np.hypot(*d))
+            dev = np.abs(d[0] * (inner[:, 1] - p[0, 1]) - d[1] * (inner[:, 0] - p[0, 0])) / n
+            if dev.max() > tol:
+                break
+        best = float(s)
+    return best
+
+
 def relative_heading(odometry: np.ndarray, target_xy: np.ndarray) -> tuple[float, float]:
     """(distance, heading) of ``target_xy`` from the agent pose ``odometry`` = (x, y, yaw).
 

@@ -27,7 +27,7 @@ from tampnav_bench.envs.actions import (
 from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation, PolicyOutput
 
 #: Decision modes recorded in ``extra["mode"]``; all but ``path`` and ``stop`` are fallbacks.
-MODES = ("path", "path_far", "floor", "waypoint", "stop")
+MODES = ("path", "corner", "path_far", "floor", "waypoint", "stop")
 FALLBACKS = ("path_far", "floor", "waypoint")
 
 
@@ -72,6 +72,8 @@ class OraclePolicy:
         floor_reach: float = 0.15,
         floor_tol: float = 0.02,
         floor_margin: float = 0.5,
+        corner_offset: float = 0.5,
+        corner_angle: float = 45.0,
         min_progress: float = 0.25,
         waypoint_distance: float = 1.5,
     ) -> None:
@@ -90,6 +92,8 @@ class OraclePolicy:
         self.floor_reach = float(floor_reach)
         self.floor_tol = float(floor_tol)
         self.floor_margin = float(floor_margin)
+        self.corner_offset = float(corner_offset)
+        self.corner_angle = float(corner_angle)
         self.min_progress = float(min_progress)
         self.waypoint_distance = float(waypoint_distance)
         self._counts = dict.fromkeys(MODES, 0)
@@ -118,7 +122,8 @@ class OraclePolicy:
 
         s = self._lookaheads(total)
         hit = self._visible(obs, point_along(path, s), farthest=True)
-        floor = self._floor_pixel(obs, path, total)  # (view, px, gain) within the lookahead
+        stalled = self._stalled(geo)
+        floor = None if stalled else self._floor_pixel(obs, path, total)  # within lookahead
         if floor is not None and (hit is None or floor[2] > s[hit[0]] + self.floor_margin):
             view, px, gain = floor
             return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])),
@@ -131,11 +136,18 @@ class OraclePolicy:
             s = s[s > self.lookahead + 1e-9]
             hit = self._visible(obs, point_along(path, s), farthest=False) if len(s) else None
             mode = "path_far"
+        if hit is not None and mode == "path" and self.corner_offset > 0:
+            corner = self._corner_target(path, float(s[hit[0]]), min(self.lookahead, total))
+            seen = None if corner is None else self._visible(obs, corner[None], farthest=True)
+            if seen is not None:
+                _, view, px = seen
+                return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])),
+                                 "corner", geo, lookahead=round(float(s[hit[0]]), 3))
         if hit is not None:
             i, view, px = hit
             return self._out(PointAction(view=view, u=float(px[0]), v=float(px[1])), mode, geo,
                              lookahead=round(float(s[i]), 3))
-        if not self._stalled(geo):
+        if not stalled:
             floor = self._floor_pixel(obs, path, total, far=True)
             if floor is not None:
                 view, px, gain = floor
@@ -164,6 +176,26 @@ class OraclePolicy:
         top = min(self.lookahead, total)
         s = np.arange(self.min_lookahead, self.lookahead + 1e-9, self.spacing)
         return np.concatenate([s[s < top - 1e-9], [top]])
+
+    def _corner_target(self, path: np.ndarray, s_star: float, top: float) -> np.ndarray | None:
+        """A point off the outside of the bend at ``s_star``, when visibility ends there.
+
+        Returns None unless the path is cut off before ``top`` at a bend sharper than
+        ``corner_angle``; else the bend point moved ``corner_offset`` along the outward
+        bisector (away from the obstacle the path wraps round).
+        """
+        if s_star >= top - 1e-9:
+            return None
+        a, c, b = point_along(path, [max(s_star - 0.5, 0.0), s_star, s_star + 0.5])[:, :2]
+        d_in, d_out = c - a, b - c
+        n_in, n_out = float(np.hypot(*d_in)), float(np.hypot(*d_out))
+        if n_in < 1e-6 or n_out < 1e-6:
+            return None
+        d_in, d_out = d_in / n_in, d_out / n_out
+        if float(np.dot(d_in, d_out)) > np.cos(np.radians(self.corner_angle)):
+            return None
+        out = d_in - d_out
+        return np.array([*(c + self.corner_offset * out / np.hypot(*out)), 0.0])
 
     def _visible(
         self, obs: PolicyObservation, pts: np.ndarray, *, farthest: bool

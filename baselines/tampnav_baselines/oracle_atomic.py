@@ -11,7 +11,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from tampnav_baselines._geometry import path_arclength, point_along, relative_heading
+from tampnav_baselines._geometry import point_along, relative_heading, straight_reach
 from tampnav_bench.envs.actions import AtomicAction
 from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation, PolicyOutput
 
@@ -36,10 +36,14 @@ class OracleAtomicPolicy:
         lookahead: float = 0.5,
         stop_distance: float = 1.0,
         max_heading_error_deg: float = 7.5,
+        corner_tol: float = 0.03,
+        min_lookahead: float = 0.1,
     ) -> None:
         self.lookahead = float(lookahead)
         self.stop_distance = float(stop_distance)
         self.max_heading_error = math.radians(max_heading_error_deg)
+        self.corner_tol = float(corner_tol)
+        self.min_lookahead = float(min_lookahead)
 
     def reset(self, episode: EpisodeInfo, seed: int) -> None:
         """Start an episode (deterministic; nothing to reset)."""
@@ -56,8 +60,8 @@ class OracleAtomicPolicy:
         if len(path) == 0:  # unreachable: head for the goal in a straight line
             target = np.asarray(priv.goal, dtype=np.float64)[:2]
         else:
-            total = float(path_arclength(path)[-1])
-            target = point_along(path, min(self.lookahead, total))
+            reach = straight_reach(path, self.lookahead, self.corner_tol)
+            target = point_along(path, max(reach, self.min_lookahead))
         _, err = relative_heading(obs.odometry, target)
         if err > self.max_heading_error:
             action = LEFT

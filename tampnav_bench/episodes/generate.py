@@ -34,7 +34,7 @@ import multiprocessing as mp
 import zlib
 from collections import Counter
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -66,12 +66,14 @@ SIZE_WEIGHT = {"tiny": 0.25, "small": 0.5, "medium": 1.0, "large": 1.5}
 TOKEN_LENGTH = 200
 #: Decimals kept for positions (metres): 0.1 mm.
 DECIMALS = 4
+#: Reference paths are simplified to within this distance of the navmap's path, metres.
+SIMPLIFY_TOL = 0.005
 #: Smallest clearance (metres to the nearest obstacle) of a start or goal cell.
 MIN_CLEARANCE = 0.25
 #: Starts and goals lie at least this far inside their room's walls.
 ROOM_INSET = 0.25
 #: Waypoint paths with a sharper turn than this (radians) are rejected (no doubling back).
-MAX_WAYPOINT_TURN = math.radians(130)
+MAX_WAYPOINT_TURN = math.radians(160)
 
 
 @dataclass(frozen=True)
@@ -92,8 +94,8 @@ class Sampling:
 
 
 SAMPLING = {
-    "r2r": Sampling(5.0, 2.0, 2.0, 20.0, 4.0, 0.08, 3),
-    "rxr": Sampling(6.0, 2.0, 2.5, 30.0, 5.0, 0.06, 3, waypoints=(0.2, 0.55, 0.25)),
+    "r2r": Sampling(5.0, 2.0, 2.0, 20.0, 4.0, 0.08, 4),
+    "rxr": Sampling(7.0, 2.0, 3.0, 35.0, 5.0, 0.06, 3, waypoints=(0.2, 0.55, 0.25)),
 }
 
 
@@ -190,6 +192,28 @@ def _length(path: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(np.asarray(path, dtype=float), axis=0), axis=1).sum())
 
 
+def simplify(path: np.ndarray, tol: float = SIMPLIFY_TOL) -> np.ndarray:
+    """Ramer-Douglas-Peucker: drop vertices within ``tol`` of the chord (ends kept)."""
+    path = np.asarray(path, dtype=float)
+    keep = np.zeros(len(path), dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(path) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        p, q = path[a, :2], path[b, :2]
+        d = q - p
+        rel = path[a + 1 : b, :2] - p
+        n = float(np.hypot(*d))
+        dist = np.abs(d[0] * rel[:, 1] - d[1] * rel[:, 0]) / n if n > 0 else np.hypot(*rel.T)
+        k = int(np.argmax(dist))
+        if dist[k] > tol:
+            keep[a + 1 + k] = True
+            stack += [(a, a + 1 + k), (a + 1 + k, b)]
+    return path[keep]
+
+
 def expert_actions(locs: np.ndarray, start_yaw: float, turn_deg: float = 15.0) -> list[int]:
     """VLN-CE actions that follow ``locs`` (N×2+, MuJoCo): turns to each next point, FORWARD.
 
@@ -238,6 +262,21 @@ def _rng(job: HouseJob) -> np.random.Generator:
     return np.random.default_rng([*tags, job.seed])
 
 
+@dataclass(frozen=True)
+class _Via:
+    """Waypoint cells (start side first), their fields, the geodesic length of the path from
+    the first waypoint on (``rest``) and the goal distance of the first waypoint (``near``)."""
+
+    cells: list[int]
+    fields: list[Any]
+    rest: float
+    near: float
+    #: Starts must not reach the first waypoint through this door (the one the path leaves
+    #: its room by): its field and the geodesic from the door to the first waypoint.
+    exit_field: Any = None
+    exit_to_first: float = 0.0
+
+
 class _House:
     """Navigable cells, rooms and fields of one house, and the episode sampler on them."""
 
@@ -260,13 +299,15 @@ class _House:
         cls0 = (self.iy * 7 + self.ix) % 5 == 0
         self.goal_ok = cls0 if job.seen else ~cls0
         self.bin_use = np.zeros(len(LONG_BIN_EDGES), dtype=int)
-        self._anchors: tuple[list[int], list[Any], np.ndarray] | None = None
         doors = Counter(r for d in self.view.spec.doors for r in d.rooms)
         #: Rooms a path can pass through without doubling back (two doors or more).
         self.through_rooms = np.array(
             [i for i, n in enumerate(self.view.room_names)
              if doors[n] >= 2 and self.view.room_types[i] != "hallway"], dtype=int)
         self._extreme: np.ndarray | None = None
+        self._pool: np.ndarray | None = None
+        self._pool_fields: dict[int, Any] = {}
+        self._door_fields: dict[int, Any] = {}
 
     def values(self, fld: Any) -> np.ndarray:
         """Field values at the candidate cells."""
@@ -282,25 +323,6 @@ class _House:
             far = (e >= 0.85 * e.max()) | (e <= 0.15 * e.max())
             self._extreme = np.flatnonzero(far & self.goal_ok)
         return self._extreme
-
-    def anchors(self) -> tuple[list[int], list[Any], np.ndarray]:
-        """Waypoint candidates: per room but hallways, its most open cell and a random one.
-
-        Returns the cells, their geodesic fields and the matrix ``D[i, j]`` of geodesic
-        distances from anchor i to anchor j.
-        """
-        if self._anchors is None:
-            clear = self.nm.obstacle_dist[self.iy, self.ix]
-            cells: list[int] = []
-            for r in np.unique(self.room):
-                if self.view.room_types[int(r)] == "hallway":
-                    continue
-                idx = np.flatnonzero(self.room == r)
-                cells += [int(idx[np.argmax(clear[idx])]), int(idx[self.rng.integers(len(idx))])]
-            fields = [self.nm.distance_field(self.xy[c]) for c in cells]
-            dist = np.array([[f.values[self.iy[c], self.ix[c]] for f in fields] for c in cells])
-            self._anchors = (cells, fields, dist)
-        return self._anchors
 
     def target(self, tail: bool, reach: float) -> float | None:
         """A target geodesic distance (metres) for the next start."""
@@ -320,7 +342,11 @@ class _House:
         return float(self.rng.uniform(edges[b], hi))
 
     def run(self) -> list[dict[str, Any]]:
-        """All episodes of the job (dicts of raw fields, ids assigned by the caller)."""
+        """All episodes of the job (dicts of raw fields, ids assigned by the caller).
+
+        Episodes come in groups sharing a goal, its geodesic field and (rxr) the waypoints
+        and their fields, so that each field serves several starts.
+        """
         out: list[dict[str, Any]] = []
         attempts = 0
         goals = np.flatnonzero(self.goal_ok)
@@ -331,7 +357,14 @@ class _House:
             fld = self.nm.distance_field(self.xy[g])
             vals = self.values(fld)
             reach = float(np.max(np.where(np.isfinite(vals), vals, 0.0)))
+            via = self._waypoints(g, fld)
             other = self.room != self.room[g]
+            if via is not None:
+                d_first = self.values(via.fields[0])
+                total = d_first + via.rest
+                other &= (d_first >= 1.5) & (vals > via.near + 1.0) & (d_first < vals)
+                if via.exit_field is not None:
+                    other &= self.values(via.exit_field) + via.exit_to_first > d_first + 0.3
             for _ in range(self.s.starts_per_goal):
                 if len(out) >= self.job.n:
                     break
@@ -339,11 +372,19 @@ class _House:
                 d = self.target(tail, reach)
                 if d is None:
                     break
-                ok = np.flatnonzero(other & (np.abs(vals - d) < 0.5))
-                if not len(ok):
+                if via is None:
+                    st = self._pick(other & (np.abs(vals - d) < 0.5))
+                else:
+                    lo, hi = self.s.detour
+                    ok = other & (total >= lo * vals) & (
+                        total <= np.minimum(hi * vals, self.s.max_length))
+                    st = None
+                    for tol in (1.0, 3.0):
+                        if (st := self._pick(ok & (np.abs(vals - d) < tol))) is not None:
+                            break
+                if st is None:
                     continue
-                st = int(ok[self.rng.integers(len(ok))])
-                ep = self.episode(st, g, fld)
+                ep = self.episode(st, g, fld, via)
                 if ep is not None:
                     out.append(ep)
                     b = long_bin(ep["path_length"])
@@ -356,37 +397,75 @@ class _House:
             )
         return out
 
-    def _waypoints(self, st: int, g: int, geo: float) -> list[list[int]]:
-        """Up to three waypoint choices (anchor indices) for an rxr path, best first."""
+    def _pick(self, ok: np.ndarray) -> int | None:
+        idx = np.flatnonzero(ok)
+        return int(idx[self.rng.integers(len(idx))]) if len(idx) else None
+
+    def _waypoints(self, g: int, fld: Any) -> _Via | None:
+        """Zero (None), one or two waypoints for a group of rxr paths to goal cell ``g``.
+
+        Waypoints lie in rooms with two doors or more, or in the goal's room, never in a
+        hallway: a path enters and leaves them without doubling back. The one nearest the
+        goal is 2-12 m from it; a second one lies 2-15 m from the first, further from the goal.
+        """
         p = np.asarray(self.s.waypoints)
         k = int(self.rng.choice(3, p=p / p.sum()))
         if k == 0:
-            return []
-        cells, fields, dist = self.anchors()
-        s_d = np.array([f.values[self.iy[st], self.ix[st]] for f in fields])
-        g_d = np.array([f.values[self.iy[g], self.ix[g]] for f in fields])
-        room = self.room[cells]
-        through = np.isin(room, self.through_rooms)
-        ends = (room == self.room[st]) | (room == self.room[g])
-        usable = (through | ends) & (np.asarray(cells) != st) & (np.asarray(cells) != g)
-        lo, hi = self.s.detour[0] * geo, min(self.s.detour[1] * geo, self.s.max_length)
+            return None
+        pool = self.pool()
+        d_g = self.values(fld)[pool]
+        room = self.room[pool]
+        eligible = np.isin(room, self.through_rooms) | (room == self.room[g])
+        j = self._pick(eligible & (d_g >= 2.0) & (d_g <= 12.0))
+        if j is None:
+            return None
+        last, f_last = int(pool[j]), self.pool_field(j)
+        one = self._exit(_Via([last], [f_last], float(d_g[j]), float(d_g[j])), fld)
         if k == 1:
-            total = s_d + g_d
-            ok = usable & (total >= lo) & (total <= hi)
-            choice = [[int(i)] for i in np.flatnonzero(ok)]
-        else:
-            total = s_d[:, None] + dist + g_d[None, :]
-            ok = (usable[:, None] & usable[None, :] & (room[:, None] != room[None, :])
-                  & (total >= lo) & (total <= hi))
-            choice = [[int(i), int(j)] for i, j in zip(*np.nonzero(ok))]
-        if not choice:
-            return []
-        pick = self.rng.permutation(len(choice))[:3]
-        return [choice[i] for i in pick]
+            return one
+        d_l = self.values(f_last)[pool]
+        i = self._pick(eligible & (room != room[j]) & (d_l >= 2.0) & (d_l <= 15.0)
+                       & (d_g > d_g[j] + 1.0))
+        if i is None:
+            return one
+        return self._exit(_Via([int(pool[i]), last], [self.pool_field(i), f_last],
+                               float(d_l[i] + d_g[j]), float(d_g[i])), f_last)
 
-    def episode(self, st: int, g: int, fld: Any) -> dict[str, Any] | None:
+    def _exit(self, via: _Via, f_next: Any) -> _Via:
+        """Add to ``via`` the door by which the path leaves the first waypoint's room."""
+        name = self.view.room_names[int(self.room[via.cells[0]])]
+        doors = [d for d in self.view.spec.doors if name in d.rooms]
+        if len(doors) < 2:
+            return via
+        f_first = via.fields[0]
+        cost = [f_first.value(d.position) + f_next.value(d.position) for d in doors]
+        door = doors[int(np.argmin(cost))]
+        if door.door_id not in self._door_fields:
+            self._door_fields[door.door_id] = self.nm.distance_field(door.position)
+        return replace(via, exit_field=self._door_fields[door.door_id],
+                       exit_to_first=float(f_first.value(door.position)))
+
+    def pool(self) -> np.ndarray:
+        """Waypoint candidates: in every room but hallways, its most open cell and a random one."""
+        if self._pool is None:
+            clear = self.nm.obstacle_dist[self.iy, self.ix]
+            cells: list[int] = []
+            for r in np.unique(self.room):
+                if self.view.room_types[int(r)] != "hallway":
+                    idx = np.flatnonzero(self.room == r)
+                    cells += [int(idx[np.argmax(clear[idx])]), int(idx[self.rng.integers(len(idx))])]
+            self._pool = np.array(cells, dtype=int)
+        return self._pool
+
+    def pool_field(self, j: int) -> Any:
+        """The geodesic field of waypoint candidate ``j`` (computed once per house)."""
+        if j not in self._pool_fields:
+            self._pool_fields[j] = self.nm.distance_field(self.xy[self.pool()[j]])
+        return self._pool_fields[j]
+
+    def episode(self, st: int, g: int, fld: Any, via: _Via | None) -> dict[str, Any] | None:
         """One episode from start cell ``st`` to goal cell ``g`` (None when rejected)."""
-        nm, style = self.nm, self.job.style
+        nm = self.nm
         start, goal = self.xy[st], self.xy[g]
         if nm.component(start) != nm.component(goal) or nm.component(start) == 0:
             return None
@@ -396,26 +475,20 @@ class _House:
         geo = _length(_rnd(direct))
         if geo < self.s.min_length:
             return None
-        options = self._waypoints(st, g, geo) if style == "rxr" else []
-        for wps in options or [[]]:
-            pieces = [direct]
-            if wps:
-                cells, fields, _ = self.anchors()
-                pts = [start, *(self.xy[cells[i]] for i in wps)]
-                pieces = [f.path_from(p) for p, f in zip(pts, [*(fields[i] for i in wps), fld])]
-                if any(p is None for p in pieces):
-                    continue
-            ep = self._finish(pieces, geo)
-            if ep is not None:
-                return ep
-        return None
+        if via is None:
+            return self._finish([direct], geo)
+        pts = [start, *(self.xy[c] for c in via.cells)]
+        pieces = [f.path_from(q) for q, f in zip(pts, [*via.fields, fld])]
+        if any(q is None for q in pieces):
+            return None
+        return self._finish(pieces, geo)
 
     def _finish(self, pieces: list[np.ndarray], geo: float) -> dict[str, Any] | None:
         """Densify, check and describe a path made of ``pieces``; None when rejected."""
         style = self.job.style
         path = np.vstack([pieces[0], *(p[1:] for p in pieces[1:])])
         path = _rnd(np.column_stack([path, np.zeros(len(path))]))
-        path = path[np.r_[True, np.any(np.diff(path, axis=0) != 0, axis=1)]]
+        path = simplify(path[np.r_[True, np.any(np.diff(path, axis=0) != 0, axis=1)]])
         length = _length(path)
         if length > self.s.max_length:
             return None

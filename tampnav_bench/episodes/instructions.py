@@ -414,9 +414,7 @@ def describe_path(view: HouseView, locs: np.ndarray, start_yaw: float, style: st
         door = _door_between(view, v.rooms[-1], nxt.rooms[0], locs[c])
         nxt.entry_door = door
         if door is not None:
-            k = max(v.i0, c - 4)
-            side = side_of(bearing_to(locs, k, view_door_xy(view, door)))
-            v.exit = DoorRef(door, c, side, 0)
+            v.exit = DoorRef(door, c, _door_side(view, locs, v.i0, c, door), 0)
     for t in turns:
         if t.at in used:
             continue
@@ -439,6 +437,23 @@ def describe_path(view: HouseView, locs: np.ndarray, start_yaw: float, style: st
         visits, start_angle, _facing(view, locs, start_yaw, visits[0]), _stop(view, locs, visits),
         n,
     )
+
+
+def _door_side(view: HouseView, locs: np.ndarray, i0: int, c: int, door_id: int) -> str:
+    """Side of the door crossed at location ``c``, judged from the travel direction over the
+    stretch before it (about three to one metres back): a door in a wall running along that
+    direction is on the left or right, else ahead."""
+    a, b = max(i0, c - 12), max(i0, c - 4)
+    d = locs[b] - locs[a]
+    n = float(np.hypot(*d))
+    if b <= a or n < 0.5:
+        return "ahead"
+    door = next(dd for dd in view.spec.doors if dd.door_id == door_id)
+    normal = np.array([0.0, 1.0]) if door.axis == "x" else np.array([1.0, 0.0])
+    if abs(float(d @ normal)) / n > math.cos(math.radians(50)):
+        return "ahead"
+    rel = np.asarray(door.position, dtype=float) - locs[b]
+    return "left" if d[0] * rel[1] - d[1] * rel[0] > 0 else "right"
 
 
 def view_door_xy(view: HouseView, door_id: int) -> np.ndarray:
@@ -553,6 +568,10 @@ T_DOOR_RANK = (
     "take the {ord} door on your {side}", "go through the {ord} doorway on your {side}",
     "use the {ord} door on the {side}", "turn into the {ord} doorway on your {side}",
 )
+T_DOOR_SIDE = (
+    "take the door on your {side}", "look for the doorway on your {side}",
+    "use the doorway on the {side}",
+)
 T_DOOR_AHEAD = (
     "go through the doorway ahead", "walk through the door in front of you",
     "continue straight through the doorway",
@@ -571,6 +590,10 @@ T_STOP_ROOM = (
     "stop in the {room}", "wait inside the {room}", "stop once you are inside the {room}",
     "stop just inside the {room}", "wait there in the {room}",
 )
+T_STOP_THERE = (
+    "stop there", "wait there", "stop once you are inside", "stop just inside the doorway",
+    "stop as soon as you enter",
+)
 T_DONE = ("That is your destination.", "You have arrived.", "That is where you stop.",
           "You are done.", "This is the goal.")
 T_FACING = (
@@ -580,6 +603,13 @@ T_FACING = (
 T_START_IN = (
     "You are starting in the {room}.", "You begin in the {room}.",
     "You are standing in the {room}.", "You start in the {room}.",
+    "Right now you are in the {room}.", "Your starting point is the {room}.",
+    "This walk begins in the {room}.", "We start off in the {room}.",
+)
+T_START_FACING = (
+    "You are in the {room}, facing the {lm}.", "Starting in the {room}, you face the {lm}.",
+    "Standing in the {room}, you can see the {lm} ahead of you.",
+    "In the {room}, the {lm} is right in front of you.",
 )
 T_WHERE_LM = ("In the {room}, {clause}", "Inside the {room}, {clause}", "Once in the {room}, {clause}")
 CONNECT = (", then ", " and ", ", and then ", ". Then ", ". ", ", ")
@@ -588,8 +618,8 @@ RXR_OPEN = ("Now ", "Next, ", "After that, ", "From there, ", "", "", "")
 _ALL_TEMPLATES: tuple[tuple[str, ...], ...] = (
     *T_START_TURN.values(), T_EXIT, T_EXIT_HALL, T_ENTER, T_ENTER_TURN, T_ENTER_THEN_TURN,
     T_THROUGH, T_THROUGH_HALL, T_TURN, T_SLIGHT, T_AROUND, T_PASS, T_PASS_SIDE, T_SEE_SIDE,
-    T_TOWARD, T_DOOR_RANK, T_DOOR_AHEAD, T_PASS_DOORS, T_STOP_LM, T_STOP_AHEAD, T_STOP_SIDE,
-    T_STOP_ROOM, T_DONE, T_FACING, T_START_IN, T_WHERE_LM, CONNECT, RXR_OPEN,
+    T_TOWARD, T_DOOR_RANK, T_DOOR_SIDE, T_DOOR_AHEAD, T_PASS_DOORS, T_STOP_LM, T_STOP_AHEAD, T_STOP_SIDE,
+    T_STOP_ROOM, T_STOP_THERE, T_DONE, T_FACING, T_START_IN, T_START_FACING, T_WHERE_LM, CONNECT, RXR_OPEN,
 )
 
 
@@ -609,9 +639,14 @@ class _Writer:
         return bool(self.rng.random() < p)
 
     def room(self, v: Visit) -> str:
-        if v.rooms[0] not in self.mentions["rooms"]:
-            self.mentions["rooms"].append(v.rooms[0])
-        return self.pick(ROOM_WORDS.get(v.type, (v.type.replace("_", " "),)))
+        """A word for the visit's room ("next bedroom" when another bedroom was named)."""
+        said = self.mentions["rooms"]
+        other = any(self.view.room_types[self.view.room_index[r]] == v.type and r != v.rooms[0]
+                    for r in said)
+        if v.rooms[0] not in said:
+            said.append(v.rooms[0])
+        word = self.pick(ROOM_WORDS.get(v.type, (v.type.replace("_", " "),)))
+        return f"{self.pick(('next', 'other'))} {word}" if other else word
 
     def fresh(self, lms: list[Landmark]) -> list[Landmark]:
         """Landmarks not mentioned yet, and not behind the agent."""
@@ -636,13 +671,18 @@ class _Writer:
         self.mentions["doors"].append(d.door_id)
 
 
+#: Prefix of a clause that ends its sentence (a statement, not an imperative).
+_OWN = "\x00"
+
+
 def _sentences(clauses: list[str], w: _Writer, max_per: int) -> list[str]:
     """Join clauses into sentences with varied connectors."""
     out: list[str] = []
     cur: list[str] = []
     for c in clauses:
-        cur.append(c)
-        if len(cur) >= max_per or (len(cur) >= 2 and w.chance(0.3)):
+        alone = c.startswith(_OWN)
+        cur.append(c.removeprefix(_OWN))
+        if alone or len(cur) >= max_per or (len(cur) >= 2 and w.chance(0.3)):
             out.append(_join(cur, w))
             cur = []
     if cur:
@@ -651,9 +691,10 @@ def _sentences(clauses: list[str], w: _Writer, max_per: int) -> list[str]:
 
 
 def _join(parts: list[str], w: _Writer) -> str:
+    """Clauses joined by varied connectors; only the last join may be a plain "and"."""
     text = parts[0]
-    for p in parts[1:]:
-        conn = w.pick(CONNECT[:3] if len(parts) == 2 else CONNECT[:3] + CONNECT[5:])
+    for i, p in enumerate(parts[1:], start=2):
+        conn = w.pick(CONNECT[:3] if i == len(parts) else (", then ", ", "))
         text += conn + p
     return text
 
@@ -688,12 +729,17 @@ def _pass_clause(w: _Writer, lm: Landmark, with_side: bool) -> str:
     if lm.side == "ahead":
         return w.pick(T_TOWARD).format(lm=w.landmark(lm))
     if with_side and lm.side in ("left", "right"):
-        tpl = T_PASS_SIDE if w.chance(0.7) else T_SEE_SIDE
-        return w.pick(tpl).format(lm=w.landmark(lm), side=lm.side)
+        if w.chance(0.7):
+            return w.pick(T_PASS_SIDE).format(lm=w.landmark(lm), side=lm.side)
+        return _OWN + w.pick(T_SEE_SIDE).format(lm=w.landmark(lm), side=lm.side)
     return w.pick(T_PASS).format(lm=w.landmark(lm))
 
 
-def _stop_clause(w: _Writer, facts: PathFacts, with_side: bool) -> str:
+def _stop_clause(w: _Writer, facts: PathFacts, with_side: bool, entered: bool = False) -> str:
+    """The stop condition: by a landmark near the goal, else in the goal room.
+
+    ``entered``: the previous clause just named the goal room ("... stop there").
+    """
     last = facts.visits[-1]
     lm = facts.stop
     if lm is not None and lm.side != "behind":
@@ -705,6 +751,8 @@ def _stop_clause(w: _Writer, facts: PathFacts, with_side: bool) -> str:
             return w.pick(T_STOP_SIDE).format(lm=phrase, side=lm.side)
         return w.pick(T_STOP_LM).format(lm=phrase)
     w.mentions["stop"] = {"kind": "room", "id": None, "room": last.rooms[0]}
+    if entered:
+        return w.pick(T_STOP_THERE)
     return w.pick(T_STOP_ROOM).format(room=w.room(last))
 
 
@@ -745,7 +793,7 @@ def render_r2r(facts: PathFacts, w: _Writer) -> str:
     clauses = _start_clauses(w, facts)
     first = visits[0]
     if len(visits) > 1:
-        if w.fresh(first.landmarks) and w.chance(0.35):
+        if w.fresh(first.landmarks) and w.chance(0.5):
             clauses.append(_pass_clause(w, w_choice(w, w.fresh(first.landmarks)), False))
         clauses.append(_exit_clause(w, first, False))
     middle = visits[1:-1]
@@ -761,20 +809,22 @@ def render_r2r(facts: PathFacts, w: _Writer) -> str:
         else:
             tpl = T_THROUGH_HALL if v.type == "hallway" else T_THROUGH
             clauses.append(w.pick(tpl).format(room=w.room(v)))
-        if w.fresh(v.landmarks) and w.chance(0.4):
+        if w.fresh(v.landmarks) and w.chance(0.55):
             clauses.append(_pass_clause(w, w_choice(w, w.fresh(v.landmarks)), False))
         elif v.turns and w.chance(0.6):
             clauses.append(w.turn(v.turns[-1]))
     last = visits[-1]
-    if len(visits) > 1:
+    entered = len(visits) > 1
+    if entered:
         clauses.append(_enter_clause(w, last))
     elif last.turns:
         clauses.append(w.turn(last.turns[0]))
     lms = [lm for lm in w.fresh(last.landmarks)
            if facts.stop is None or lm.obj_id != facts.stop.obj_id]
-    if lms and w.chance(0.3):
+    if lms and w.chance(0.45):
         clauses.append(_pass_clause(w, lms[0], False))
-    clauses.append(_stop_clause(w, facts, False))
+        entered = False
+    clauses.append(_stop_clause(w, facts, False, entered))
     max_per = 2 if len(clauses) <= 6 else 3
     sents = _sentences(clauses, w, max_per)
     while len(sents) > 4:
@@ -794,8 +844,15 @@ def render_rxr(facts: PathFacts, w: _Writer) -> str:
     visits = facts.visits
     sents: list[str] = []
     first = visits[0]
-    sents.append(w.pick(T_START_IN).format(room=w.room(first)))
-    if facts.facing is not None:
+    r = w.rng.random()
+    if facts.facing is not None and r < 0.35:
+        sents.append(w.pick(T_START_FACING).format(
+            room=w.room(first), lm=w.landmark(facts.facing, ref="start")))
+    elif r < 0.75:
+        sents.append(w.pick(T_START_IN).format(room=w.room(first)))
+        if facts.facing is not None and w.chance(0.6):
+            sents.append(w.pick(T_FACING).format(lm=w.landmark(facts.facing, ref="start")))
+    elif facts.facing is not None and w.chance(0.5):
         sents.append(w.pick(T_FACING).format(lm=w.landmark(facts.facing, ref="start")))
     start = _start_clauses(w, facts)
     for j, v in enumerate(visits):
@@ -805,7 +862,7 @@ def render_rxr(facts: PathFacts, w: _Writer) -> str:
         else:
             clauses.append(_enter_clause(w, v))
         lms = [lm for lm in w.fresh(v.landmarks)
-               if facts.stop is None or lm.obj_id != facts.stop.obj_id][:3]
+               if facts.stop is None or lm.obj_id != facts.stop.obj_id][:2]
         events: list[tuple[int, str, Any]] = [(lm.at, "lm", lm) for lm in lms]
         events += [(t.at, "turn", t) for t in v.turns]
         for _, kind, item in sorted(events, key=lambda e: e[0]):
@@ -832,13 +889,13 @@ def render_rxr(facts: PathFacts, w: _Writer) -> str:
             elif j == 0 or v.type != "hallway":
                 clauses.append(_exit_clause(w, v, True))
             elif v.exit.side in ("left", "right"):
-                clauses.append(f"look for the doorway on your {v.exit.side}")
+                clauses.append(w.pick(T_DOOR_SIDE).format(side=v.exit.side))
                 w.door(v.exit)
             elif sides and w.chance(0.5):
                 clauses.append(w.pick(T_DOOR_AHEAD))
                 w.door(v.exit)
         if j == len(visits) - 1:
-            clauses.append(_stop_clause(w, facts, True))
+            clauses.append(_stop_clause(w, facts, True, entered=j > 0 and len(clauses) == 1))
         opened = _sentences(clauses, w, 2)
         if j > 0 and opened:
             opened[0] = w.pick(RXR_OPEN) + opened[0]
@@ -890,9 +947,9 @@ def vocabulary() -> list[str]:
         for o in options:
             words.update(tokenize(o))
     for c in OBJECT_CLASSES:
-        words.update(tokenize(landmark_phrase(c, "red")))
+        words.update(tokenize(landmark_phrase(c, "red")) + tokenize(landmark_phrase(c, None)))
     words.update(PALETTE)
-    words.update(ORDINALS + COUNTS)
+    words.update(ORDINALS + COUNTS + ("next", "other"))
     words.update(("left", "right", "through", "the", "door", "doorway", "on", "your", "by",
-                  "to", "ahead", "in", "front", "of", "you", "look", "for", "pot"))
+                  "to", "pot"))
     return ["<pad>", "<unk>", *sorted(words)]

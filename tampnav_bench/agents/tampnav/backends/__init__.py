@@ -1,0 +1,36 @@
+"""Model backends of the TAMP-Nav agent, by name (imported lazily)."""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+from tampnav_bench.agents.tampnav.backends.base import (
+    Backend,
+    BackendError,
+    BackendReply,
+    BackendUnavailable,
+    DecisionRequest,
+)
+
+BACKENDS: dict[str, str] = {
+    "reference": "tampnav_bench.agents.tampnav.backends.reference:ReferenceBackend",
+    "openai": "tampnav_bench.agents.tampnav.backends.openai_backend:OpenAIBackend",
+}
+
+
+def backend_class(name: str) -> type:
+    """The backend class registered as ``name``."""
+    if name not in BACKENDS:
+        raise ValueError(f"unknown TAMP-Nav backend {name!r}; expected one of {sorted(BACKENDS)}")
+    module, _, cls = BACKENDS[name].partition(":")
+    return getattr(import_module(module), cls)
+
+
+def make_backend(name: str, **kwargs: Any) -> Backend:
+    """Instantiate a backend by name."""
+    return backend_class(name)(**kwargs)
+
+
+__all__ = ["BACKENDS", "Backend", "BackendError", "BackendReply", "BackendUnavailable",
+           "DecisionRequest", "backend_class", "make_backend"]

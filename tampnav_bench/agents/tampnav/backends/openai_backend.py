@@ -1,0 +1,261 @@
+"""``--backend openai``: any OpenAI-compatible chat-completions server (vLLM, SGLang, hosted).
+
+Configuration follows the official client: ``base_url`` (else ``$OPENAI_BASE_URL``, else
+``https://api.openai.com/v1``) and the key from ``$OPENAI_API_KEY`` (or ``api_key``), sent as
+``Authorization: Bearer …``. The key is never logged, never part of :meth:`describe`, of a
+reply's ``info`` or of an error message (server texts are redacted).
+
+Each request posts ``/chat/completions`` with the system prompt and one user message whose
+images (current views and memory frames) are base64 PNG data URLs in ``image_url`` parts.
+Transport: standard library only (``http.client``; environment proxies are not used), a
+fresh connection per attempt, ``timeout`` seconds per attempt (default 5 s, the paper's
+real-world limit: connect and every read are bounded by it, and an attempt past its deadline
+is abandoned), and up to ``retries`` further attempts with
+exponential backoff (``backoff``·2ᵏ s) on timeouts, connection errors, 408/409/429 and 5xx —
+like the official client; other 4xx fail at once.
+
+Concurrency: an instance holds no connection between requests and shares nothing with other
+instances (only a per-episode PNG cache of memory frames), so the harness's worker
+processes (``--workers N``), each building its own policy, never contend; one instance is
+meant for one episode loop at a time.
+"""
+
+from __future__ import annotations
+
+import base64
+import http.client
+import io
+import json
+import os
+import time
+from typing import Any, ClassVar
+from urllib.parse import urlsplit, urlunsplit
+
+import numpy as np
+
+from tampnav_bench.agents.tampnav.backends.base import (
+    BackendError,
+    BackendReply,
+    DecisionRequest,
+)
+from tampnav_bench.agents.tampnav.parsing import decision_schema
+from tampnav_bench.agents.tampnav.prompts import ImagePart, Message, TextPart
+from tampnav_bench.policies.base import EpisodeInfo
+
+DEFAULT_BASE_URL = "https://api.openai.com/v1"
+RETRY_STATUS = frozenset({408, 409, 429})
+RESPONSE_FORMATS = ("none", "json_object", "json_schema")
+MAX_RESPONSE_BYTES = 8 << 20
+
+
+def png_data_url(image: np.ndarray) -> str:
+    """``data:image/png;base64,…`` of an (H, W, 3) uint8 image."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8)).save(buf, format="PNG",
+                                                                        compress_level=1)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def public_url(url: str) -> str:
+    """``url`` without credentials, query or fragment (safe to record)."""
+    p = urlsplit(url)
+    host = p.hostname or ""
+    netloc = f"{host}:{p.port}" if p.port else host
+    return urlunsplit((p.scheme, netloc, p.path, "", ""))
+
+
+class OpenAIBackend:
+    """Chat-completions client for one policy instance (see the module docstring)."""
+
+    name: ClassVar[str] = "openai"
+
+    def __init__(
+        self,
+        model: str | None = None,
+        base_url: str | None = None,
+        *,
+        api_key: str | None = None,
+        timeout: float = 5.0,
+        retries: int = 2,
+        backoff: float = 0.5,
+        max_tokens: int = 512,
+        temperature: float = 0.0,
+        response_format: str = "none",
+        send_seed: bool = True,
+    ) -> None:
+        if not model:
+            raise ValueError("backend 'openai' needs a model name (--model NAME)")
+        if response_format not in RESPONSE_FORMATS:
+            raise ValueError(f"response_format {response_format!r} not in {RESPONSE_FORMATS}")
+        if timeout <= 0 or retries < 0 or backoff < 0:
+            raise ValueError("need timeout > 0, retries >= 0, backoff >= 0")
+        url = (base_url or os.environ.get("OPENAI_BASE_URL") or DEFAULT_BASE_URL).rstrip("/")
+        parts = urlsplit(url)
+        if parts.scheme not in ("http", "https") or not parts.hostname:
+            raise ValueError(f"base URL must be http(s)://host[:port]/path, got "
+                             f"{public_url(url)!r}")
+        self.model = model
+        self.base_url = public_url(url)
+        self._scheme, self._host, self._port = parts.scheme, parts.hostname, parts.port
+        self._path = parts.path.rstrip("/") + "/chat/completions"
+        self.__key = api_key if api_key is not None else os.environ.get("OPENAI_API_KEY")
+        self.timeout = float(timeout)
+        self.retries = int(retries)
+        self.backoff = float(backoff)
+        self.max_tokens = int(max_tokens)
+        self.temperature = float(temperature)
+        self.response_format = response_format
+        self.send_seed = send_seed
+        self.requires = frozenset({"rgb", "depth"})
+        self._seed = 0
+        self._png: dict[str, str] = {}
+
+    def __repr__(self) -> str:
+        return f"OpenAIBackend(model={self.model!r}, base_url={self.base_url!r})"
+
+    def describe(self) -> dict[str, Any]:
+        """Resolved settings (the key only as ``api_key_set``)."""
+        return {"name": self.name, "model": self.model, "base_url": self.base_url,
+                "api_key_set": bool(self.__key), "timeout": self.timeout,
+                "retries": self.retries, "backoff": self.backoff,
+                "max_tokens": self.max_tokens, "temperature": self.temperature,
+                "response_format": self.response_format, "send_seed": self.send_seed}
+
+    def reset(self, episode: EpisodeInfo, seed: int) -> None:
+        """New episode: new seed, empty image cache."""
+        self._seed = int(seed)
+        self._png = {}
+
+    def close(self) -> None:
+        """Nothing is held open between requests."""
+        self._png = {}
+
+    # ------------------------------------------------------------------ payload
+
+    def _url(self, part: ImagePart) -> str:
+        if part.label.startswith("current"):
+            return png_data_url(part.image)
+        if part.label not in self._png:
+            self._png[part.label] = png_data_url(part.image)
+        return self._png[part.label]
+
+    def _message(self, m: Message) -> dict[str, Any]:
+        if m.role != "user" or not m.images:
+            return {"role": m.role, "content": m.text}
+        content: list[dict[str, Any]] = []
+        for p in m.parts:
+            if isinstance(p, TextPart):
+                content.append({"type": "text", "text": p.text})
+            else:
+                content.append({"type": "image_url", "image_url": {"url": self._url(p)}})
+        return {"role": m.role, "content": content}
+
+    def payload(self, request: DecisionRequest) -> dict[str, Any]:
+        """The JSON body of the chat-completions request."""
+        body: dict[str, Any] = {
+            "model": self.model,
+            "messages": [self._message(m) for m in request.messages],
+            "max_tokens": self.max_tokens,
+            "temperature": self.temperature,
+        }
+        if self.send_seed:
+            body["seed"] = (self._seed + 1009 * request.step + request.attempt) % (1 << 31)
+        if self.response_format == "json_object":
+            body["response_format"] = {"type": "json_object"}
+        elif self.response_format == "json_schema":
+            schema = decision_schema(request.view_names, request.width, request.height)
+            body["response_format"] = {"type": "json_schema",
+                                       "json_schema": {"name": "tampnav_decision",
+                                                       "schema": schema}}
+        return body
+
+    # ---------------------------------------------------------------- transport
+
+    def _redact(self, text: str) -> str:
+        key = self.__key
+        return text.replace(key, "***") if key and len(key) >= 4 else text
+
+    def _post(self, body: bytes) -> tuple[int, bytes]:
+        deadline = time.monotonic() + self.timeout
+        cls = http.client.HTTPSConnection if self._scheme == "https" else \
+            http.client.HTTPConnection
+        conn = cls(self._host, self._port, timeout=self.timeout)
+        headers = {"Content-Type": "application/json", "Accept": "application/json"}
+        if self.__key:
+            headers["Authorization"] = f"Bearer {self.__key}"
+        try:
+            conn.request("POST", self._path, body=body, headers=headers)
+            resp = conn.getresponse()
+            chunks: list[bytes] = []
+            size = 0
+            while True:
+                if time.monotonic() > deadline:
+                    raise TimeoutError
+                data = resp.read(65536)
+                if not data:
+                    break
+                size += len(data)
+                if size > MAX_RESPONSE_BYTES:
+                    raise http.client.HTTPException(f"response larger than "
+                                                    f"{MAX_RESPONSE_BYTES} bytes")
+                chunks.append(data)
+            if time.monotonic() > deadline:
+                raise TimeoutError
+            return resp.status, b"".join(chunks)
+        finally:
+            conn.close()
+
+    def decide(self, request: DecisionRequest) -> BackendReply:
+        """POST the request with timeout and retries; BackendError when nothing usable."""
+        body = json.dumps(self.payload(request)).encode("utf-8")
+        t0 = time.perf_counter()
+        kind, why = "connection", "no attempt made"
+        attempt = 0
+        for attempt in range(1, self.retries + 2):
+            if attempt > 1:
+                time.sleep(self.backoff * 2 ** (attempt - 2))
+            try:
+                status, data = self._post(body)
+            except TimeoutError:
+                kind, why = "timeout", f"no answer within {self.timeout:g} s"
+                continue
+            except (OSError, http.client.HTTPException) as e:
+                kind, why = "connection", self._redact(f"{type(e).__name__}: {e}")
+                continue
+            if status == 200:
+                return self._reply(data, attempt, time.perf_counter() - t0)
+            text = self._redact(data[:300].decode("utf-8", "replace")).strip()
+            kind, why = "http", f"HTTP {status}: {text}"
+            if status in RETRY_STATUS or status >= 500:
+                continue
+            raise BackendError(why, kind=kind, attempts=attempt,
+                               latency_s=time.perf_counter() - t0)
+        raise BackendError(f"{why} (after {attempt} attempts)", kind=kind, attempts=attempt,
+                           latency_s=time.perf_counter() - t0)
+
+    def _reply(self, data: bytes, attempts: int, latency: float) -> BackendReply:
+        def bad(why: str) -> BackendError:
+            return BackendError(f"malformed chat-completions response: {why}", kind="protocol",
+                                attempts=attempts, latency_s=latency)
+
+        try:
+            obj = json.loads(data)
+            choice = obj["choices"][0]
+            msg = choice["message"]
+        except (ValueError, KeyError, IndexError, TypeError) as e:
+            raise bad(f"{type(e).__name__} {e}") from None
+        content = msg.get("content")
+        if isinstance(content, list):
+            content = "".join(p.get("text", "") for p in content if isinstance(p, dict))
+        if content is not None and not isinstance(content, str):
+            raise bad(f"content is {type(content).__name__}")
+        reasoning = msg.get("reasoning_content") or msg.get("reasoning")
+        info: dict[str, Any] = {"finish_reason": choice.get("finish_reason")}
+        if isinstance(obj.get("usage"), dict):
+            info["usage"] = {k: v for k, v in obj["usage"].items() if isinstance(v, int)}
+        return BackendReply(raw_text=self._redact(content or ""), latency_s=latency,
+                            attempts=attempts,
+                            reasoning_text=reasoning if isinstance(reasoning, str) else None,
+                            info=info)

@@ -1,0 +1,365 @@
+"""``--backend reference``: the embedded, deterministic, weight-free answerer.
+
+It plays the model's role with hand-written rules so that the whole agent (memory, prompts,
+strict parsing, selective reasoning) runs on any machine. It receives exactly what a model
+would plus the semantic camera — a declared stand-in for visual recognition — and no
+geodesic, goal or other privileged information. Its scores are what they are.
+
+Rules, per decision:
+
+1. **Read** the instruction once into ordered sub-goals (:mod:`..instruction`): landmarks
+   ``the <colour> <category>``, rooms, exits, turn hints, the final (stop) sub-goal.
+2. **Look** (:mod:`..perception`): a landmark is seen when its category's segment is in a
+   view (colour checked against the palette); a room is seen through its typical objects
+   (:data:`ROOM_CUES`, e.g. a kitchen by its fridge or stove). When the current sub-goal is
+   not in sight but one of the next two is, it skips ahead.
+3. **Act**: point at the seen sub-goal's floor contact (the floor just below the segment's
+   bottom, toward the camera). A reached sub-goal (closer than ``reach_distance``) advances;
+   the final one stops once closer than ``stop_distance`` (1.5 m). With nothing in sight it
+   explores: the visible floor point maximising capped range, plus the pending turn hint
+   ("turn left" → the left side) and a bonus for floor seen through a doorway (wall on both
+   sides, nearer), minus closeness to places already visited (its own odometry memory) and
+   to the direction it came from; an exit sub-goal is done once it went through a doorway.
+   A sub-goal unseen for ``lost_after`` decisions is given up (not the final one); a room
+   without typical objects (a hallway) counts as entered after ``blind_room_steps`` moves;
+   after ``max_steps`` decisions it stops.
+4. **Reason** (templated, honest text: what it sees, the sub-goal, why) when the step's
+   rule requires it, or, with the model's choice (``auto``), when its sub-goal changes, at a
+   junction (two or more open directions other than back), when lost, or when stopping.
+5. **Answer** in the strict JSON schema; the policy parses it like any model's answer.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from tampnav_bench.agents.tampnav.backends.base import BackendReply, DecisionRequest
+from tampnav_bench.agents.tampnav.instruction import Plan, SubGoal, parse_instruction
+from tampnav_bench.agents.tampnav.parsing import Decision
+from tampnav_bench.agents.tampnav.perception import Detection, Percept, perceive, wrap
+from tampnav_bench.policies.base import EpisodeInfo
+
+#: Objects that identify a room type (common sense a VLM has; a stand-in for scene recognition).
+ROOM_CUES: dict[str, tuple[str, ...]] = {
+    "kitchen": ("fridge", "stove", "kitchen_counter", "dishwasher", "microwave", "oven"),
+    "bedroom": ("bed", "nightstand", "wardrobe", "dresser"),
+    "bathroom": ("toilet", "bathtub", "shower", "sink", "towel_rack"),
+    "living_room": ("sofa", "tv", "coffee_table", "tv_stand"),
+    "dining_room": ("dining_table",),
+    "office": ("desk", "office_chair"),
+    "laundry": ("washing_machine", "dryer", "laundry_basket"),
+    "entryway": ("coat_rack", "shoe_rack"),
+    "closet": ("storage_box", "shelf"),
+    "hallway": (),
+}
+TURN_BEARING = {"left": math.pi / 2, "right": -math.pi / 2, "around": math.pi}
+
+
+@dataclass(frozen=True)
+class ReferenceSettings:
+    """Thresholds of the reference rules (metres, decisions)."""
+
+    max_steps: int = 40
+    stop_distance: float = 1.5
+    reach_distance: float = 2.0
+    room_reach: float = 2.5
+    lost_after: int = 3
+    blind_room_steps: int = 2
+    """Moves after which a room without typical objects (a hallway) counts as entered."""
+    explore_range: float = 3.0
+    open_range: float = 2.5
+    junction_spacing: float = 2.0
+    """A junction triggers reasoning only this far from the last reasoning place (D_min)."""
+    colour_share: float = 0.05
+    door_bonus: float = 1.0
+    """Exploration bonus of floor seen through a doorway (doubled for exits and rooms)."""
+    min_pixels: int = 40
+
+
+def _article(word: str) -> str:
+    return "an" if word[:1] in "aeiou" else "a"
+
+
+class ReferenceBackend:
+    """Rule-based answerer (see the module docstring); one instance per policy."""
+
+    name: ClassVar[str] = "reference"
+
+    def __init__(self, **settings: Any) -> None:
+        self.settings = ReferenceSettings(**settings)
+        self.requires = frozenset({"rgb", "depth", "semantic"})
+        self.plan = Plan(())
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self.k = 0
+        self.visited: list[np.ndarray] = []
+        self.unseen = 0
+        self.turn_pending: str | None = None
+        self.bad_targets: list[np.ndarray] = []
+        self.last_target: np.ndarray | None = None
+        self.last_door = False
+        self.last_anchor: np.ndarray | None = None
+
+    def describe(self) -> dict[str, Any]:
+        """Settings for config.json."""
+        from dataclasses import asdict
+
+        return {"name": self.name, **asdict(self.settings)}
+
+    def reset(self, episode: EpisodeInfo, seed: int) -> None:
+        """Read the instruction; forget the previous episode."""
+        self.plan = parse_instruction(episode.instruction)
+        self._reset_state()
+        self._start_subgoal(0)
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+    # ----------------------------------------------------------------- helpers
+
+    @property
+    def subgoal(self) -> SubGoal | None:
+        """The current sub-goal (None when the plan is done)."""
+        return self.plan.subgoals[self.k] if self.k < len(self.plan.subgoals) else None
+
+    def _start_subgoal(self, k: int) -> None:
+        self.k = k
+        self.unseen = 0
+        sg = self.subgoal
+        self.turn_pending = sg.turn if sg is not None else None
+
+    def _matches(self, sg: SubGoal, p: Percept) -> list[Detection]:
+        s = self.settings
+        if sg.kind == "landmark":
+            found = [d for d in p.detections if d.category == sg.category
+                     and d.colour_share(sg.colour) >= s.colour_share]
+            return sorted(found, key=lambda d: (-d.colour_share(sg.colour), d.near))
+        if sg.kind == "room" and sg.room:
+            cues = ROOM_CUES.get(sg.room, ())
+            return [d for d in p.detections if d.category in cues]
+        return []
+
+    def _open_directions(self, p: Percept) -> list[float]:
+        """Centres (rad, relative to heading) of runs of 30° sectors with far floor."""
+        far = p.floor.bearing[p.floor.range >= self.settings.open_range]
+        if not len(far):
+            return []
+        bins = np.zeros(12, bool)
+        bins[((np.asarray(far) + math.pi) // (math.pi / 6)).astype(int) % 12] = True
+        if bins.all():
+            return [0.0]
+        start = int(np.argmin(bins))
+        runs, cur = [], []
+        for j in range(start, start + 12):
+            if bins[j % 12]:
+                cur.append(j)
+            elif cur:
+                runs.append(cur)
+                cur = []
+        if cur:
+            runs.append(cur)
+        return [float(wrap(-math.pi + (np.mean(r) + 0.5) * math.pi / 6)) for r in runs]
+
+    def _came_from(self, p: Percept) -> float | None:
+        """Bearing (relative to heading) toward the last place ≥ 0.75 m away, if any."""
+        for q in reversed(self.visited[:-1]):
+            d = q - p.position
+            if math.hypot(*d) >= 0.75:
+                return float(wrap(math.atan2(d[1], d[0]) - p.yaw))
+        return None
+
+    def _explore(self, p: Percept, hint: str | None, door_bonus: float
+                 ) -> tuple[int, int, int, np.ndarray, bool] | None:
+        """(view, u, v, xy, is_door) of the best open-floor point; None when no floor."""
+        f = p.floor
+        if not len(f.range):
+            return None
+        s = self.settings
+        score = np.minimum(f.range, s.explore_range) - 0.1 * np.maximum(
+            f.range - s.explore_range, 0.0)
+        score -= 1.0 * (f.range < 1.0)
+        score += door_bonus * f.door
+        past = [q for q in self.visited[:-1] if math.hypot(*(q - p.position)) > 0.5]
+        if past:
+            q = np.asarray(past)
+            d = np.min(np.hypot(f.xy[:, None, 0] - q[None, :, 0],
+                                f.xy[:, None, 1] - q[None, :, 1]), axis=1)
+            score -= 1.5 * np.exp(-((d / 0.8) ** 2))
+        for b in self.bad_targets:
+            score -= 2.0 * np.exp(-((np.hypot(*(f.xy - b).T) / 0.6) ** 2))
+        back = self._came_from(p)
+        if hint in TURN_BEARING:
+            score += 2.0 * np.cos(f.bearing - TURN_BEARING[hint])
+        elif back is not None:
+            score -= 1.0 * np.maximum(np.cos(f.bearing - back), 0.0)
+        j = int(np.argmax(score))
+        return int(f.view[j]), int(f.uv[j, 0]), int(f.uv[j, 1]), f.xy[j], bool(f.door[j])
+
+    # ---------------------------------------------------------------- decision
+
+    def decide(self, request: DecisionRequest) -> BackendReply:
+        """Answer one decision (see the module docstring)."""
+        t0 = time.perf_counter()
+        decision, info = self._decide(request)
+        return BackendReply(raw_text=decision.dumps(), latency_s=time.perf_counter() - t0,
+                            info=info)
+
+    def _decide(self, request: DecisionRequest) -> tuple[Decision, dict[str, Any]]:
+        obs = request.observation
+        s = self.settings
+        p = perceive(obs, min_pixels=s.min_pixels)
+        names = request.view_names
+        step = obs.step
+        status = self._note_outcome(obs.last_outcome)
+        self.visited.append(p.position.copy())
+        events: list[str] = []
+        if step == 0 and self.plan.subgoals:
+            events.append("start")
+        sg = self.subgoal
+        if sg is not None and sg.kind == "exit" and self.last_door and status == "reached":
+            events.append(f"went through a doorway: {sg.describe()}")
+            self._start_subgoal(self.k + 1)
+        action: tuple[str, int, int, np.ndarray] | None = None
+        stop = False
+        why = ""
+        target_det: Detection | None = None
+        for _ in range(len(self.plan.subgoals) + 1):
+            sg = self.subgoal
+            if sg is None:
+                stop, why = True, "every part of the instruction is done"
+                break
+            if sg.kind == "room" and not ROOM_CUES.get(sg.room or "", ()) \
+                    and self.unseen >= s.blind_room_steps:
+                if sg.final:
+                    stop, why = True, (f"I have walked {self.unseen} steps into what should be "
+                                       f"{sg.describe()}, which I cannot recognise by its "
+                                       f"objects: I stop here")
+                    break
+                events.append(f"walked through {sg.describe()}")
+                self._start_subgoal(self.k + 1)
+                continue
+            seen = self._matches(sg, p)
+            if not seen and not sg.final:
+                for ahead in range(self.k + 1, min(self.k + 3, len(self.plan.subgoals))):
+                    if self._matches(self.plan.subgoals[ahead], p):
+                        events.append(f"skip to {self.plan.subgoals[ahead].describe()}")
+                        self._start_subgoal(ahead)
+                        break
+                else:
+                    break
+                continue
+            if not seen:
+                break
+            det = seen[0]
+            close = s.room_reach if sg.kind == "room" else (
+                s.stop_distance if sg.final else s.reach_distance)
+            if det.near < close and self.turn_pending is None:
+                if sg.final:
+                    stop = True
+                    why = (f"the {det.main_colour} {det.category.replace('_', ' ')} is "
+                           f"{det.near:.1f} m away in the {names[det.view]} view, within "
+                           f"{close:g} m: this is where the instruction ends")
+                    target_det = det
+                    break
+                events.append(f"reached {sg.describe()}")
+                self._start_subgoal(self.k + 1)
+                continue
+            if det.target is not None:
+                target_det = det
+                u, v = det.target
+                action = (names[det.view], u, v, np.asarray(det.target_xy))
+                why = (f"{sg.describe()} is in the {names[det.view]} view, {det.near:.1f} m "
+                       f"away, so I walk to the floor in front of it")
+            break
+        sg = self.subgoal
+        if sg is not None and target_det is None and not stop:
+            self.unseen += 1
+        elif target_det is not None:
+            self.unseen = 0
+        lost = self.unseen >= s.lost_after
+        if lost and sg is not None and not sg.final:
+            events.append(f"gave up on {sg.describe()}")
+            self._start_subgoal(self.k + 1)
+            sg = self.subgoal
+        if step >= s.max_steps - 1 and not stop:
+            stop, why = True, f"I have used my budget of {s.max_steps} decisions"
+        opens = self._open_directions(p)
+        back = self._came_from(p)
+        forward_opens = [b for b in opens if back is None or abs(wrap(b - back)) > math.pi / 4]
+        junction = len(forward_opens) >= 2
+        if not stop and action is None:
+            hint = self.turn_pending or (sg.side if sg is not None and sg.kind == "exit"
+                                         else None)
+            door_bonus = s.door_bonus * (2.0 if sg is not None and sg.kind in ("exit", "room")
+                                         else 1.0)
+            ex = self._explore(p, hint, door_bonus)
+            if ex is None:
+                stop, why = True, "I see no floor to walk on"
+            else:
+                view, u, v, xy, door = ex
+                action = (names[view], u, v, xy)
+                self.last_door = door
+                looking = sg.describe() if sg is not None else "the goal"
+                reason = f"the instruction says to turn {hint}" if hint else (
+                    "it leads through a doorway" if door else
+                    "I avoid where I have already been")
+                why = (f"{looking} is not in sight, so I explore: the open floor in the "
+                       f"{names[view]} view looks promising and {reason}")
+        if target_det is not None:
+            self.last_door = False
+        if action is not None and self.turn_pending is not None:
+            self.turn_pending = None
+        self.last_target = None if action is None else np.asarray(action[3], dtype=float)
+        new_place = self.last_anchor is None or math.hypot(
+            *(p.position - self.last_anchor)) >= s.junction_spacing
+        trigger = (bool(events) or stop or self.unseen == 2
+                   or (junction and target_det is None and new_place))
+        think_now = {"required": True, "forbidden": False}.get(request.think_policy, trigger)
+        if think_now:
+            self.last_anchor = p.position.copy()
+        think = self._reasoning(p, names, sg, why, events, junction, opens) if think_now \
+            else None
+        info = {"subgoal": self.k, "subgoals": len(self.plan.subgoals),
+                "target": None if sg is None else sg.describe(), "events": events,
+                "seen": [f"{d.category}@{names[d.view]}" for d in p.detections[:6]],
+                "junction": junction, "unseen": self.unseen}
+        if stop or action is None:
+            return Decision("stop", think=think), info
+        view, u, v, _ = action
+        return Decision("point", view=view, u=u, v=v, think=think), info
+
+    def _note_outcome(self, outcome: dict[str, Any] | None) -> str | None:
+        """The last action's status; remembers targets the controller could not reach."""
+        if outcome is None or self.last_target is None:
+            return None
+        status = outcome.get("status")
+        if status not in ("reached", "done", "stop"):
+            self.bad_targets.append(self.last_target)
+        return status
+
+    def _reasoning(self, p: Percept, names: tuple[str, ...], sg: SubGoal | None, why: str,
+                   events: list[str], junction: bool, opens: list[float]) -> str:
+        seen = [f"{_article(d.main_colour)} {d.main_colour} {d.category.replace('_', ' ')} in "
+                f"the {names[d.view]} view ({d.near:.1f} m)" for d in p.detections[:5]]
+        parts = [f"I see {', '.join(seen)}." if seen else
+                 "I see only walls and floor, no object of the instruction."]
+        n = len(self.plan.subgoals)
+        if events:
+            parts.append("Progress: " + "; ".join(events) + ".")
+        if sg is not None:
+            parts.append(f"Current sub-goal {self.k + 1} of {n}: {sg.describe()} "
+                         f"(\"{sg.text}\").")
+        if junction:
+            dirs = ", ".join(f"{math.degrees(b):+.0f}°" for b in opens)
+            parts.append(f"This is a junction: open floor leads {dirs} from my heading.")
+        if self.unseen >= 2:
+            parts.append(f"I have not seen it for {self.unseen} steps; I may be lost.")
+        if why:
+            parts.append(f"Decision: {why}.")
+        return " ".join(parts)

@@ -1,0 +1,286 @@
+"""``tampnav-bench report``: one Markdown report over run folders, with every analysis they allow.
+
+Layout of ``OUT``::
+
+    report.md            the report (tables inline, figures linked, each with its command)
+    figures/*.png        matplotlib (Agg) figures
+    tables/*.csv         every table, also as tables/*.parquet (pandas + pyarrow)
+
+Sections, each included when the runs allow it (the report says why one is left out):
+
+* runs and the main table (R2R-style NE/OS/SR/SPL, RxR-style NE/SR/SPL/nDTW, by the style in
+  ``config.json``), with a detail table of every aggregate;
+* depth noise, for runs that differ only in ``depth_noise_sigma`` and include σ = 0;
+* where reasoning happens, for runs with reasoning decisions (KDE heatmaps per house, one
+  aggregated view, shares per topology class);
+* long-horizon episodes (reference > 12.5 m);
+* intervention, for runs that differ only in ``policy_kwargs.reasoning``.
+"""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from tampnav_bench.analysis._extras import require
+from tampnav_bench.analysis.runs import Run, groups_differing_only_in, load_runs
+
+
+def invocation() -> str:
+    """The command line of this process, as ``tampnav-bench …`` when run through the CLI."""
+    argv = sys.argv
+    name = Path(argv[0]).name if argv else ""
+    if name in ("tampnav-bench", "main.py", "__main__.py"):
+        return "tampnav-bench " + shlex.join(argv[1:])
+    return shlex.join(argv)
+
+
+class _Report:
+    def __init__(self, out: Path, command: str | None) -> None:
+        self.out = Path(out)
+        self.fig_dir = self.out / "figures"
+        self.tab_dir = self.out / "tables"
+        self.fig_dir.mkdir(parents=True, exist_ok=True)
+        self.tab_dir.mkdir(parents=True, exist_ok=True)
+        self.command = command
+        self.lines: list[str] = []
+        self.n_fig = 0
+        self.files: list[Path] = []
+        self.skipped: list[str] = []
+
+    def add(self, *lines: str) -> None:
+        self.lines.extend(lines)
+
+    def caption(self, runs: Sequence[Run]) -> str:
+        cmds = []
+        for r in runs:
+            if r.command and r.command not in cmds:
+                cmds.append(r.command)
+        parts = []
+        if self.command:
+            parts.append(f"report: {self.command}")
+        if cmds:
+            parts.append("runs: " + " ; ".join(cmds))
+        return " | ".join(parts)
+
+    def figure(self, name: str, title: str, runs: Sequence[Run], draw) -> None:
+        """Draw a figure with ``draw(path, caption)`` and link it with its caption."""
+        self.n_fig += 1
+        path = self.fig_dir / f"{name}.png"
+        draw(path, self.caption(runs))
+        self.files.append(path)
+        cmds = list(dict.fromkeys(r.command for r in runs if r.command))
+        self.add(f"![Figure {self.n_fig}: {title}](figures/{name}.png)", "",
+                 f"*Figure {self.n_fig}: {title}.* Made by "
+                 f"`{self.command or 'tampnav-bench report'}`"
+                 + (f" from {len(runs)} run(s):" if cmds else "."), "")
+        if cmds:
+            self.add("<details><summary>run commands</summary>", "",
+                     *(f"- `{c}`" for c in cmds), "", "</details>", "")
+
+    def table(self, name: str, rows: list[dict[str, Any]]) -> None:
+        """Write rows as ``tables/<name>.csv`` and ``.parquet``."""
+        pd = require("pandas", "report tables")
+        require("pyarrow", "Parquet tables")
+        df = pd.DataFrame(rows)
+        for col in df.columns:  # nested values (dicts, lists) → JSON text for Parquet
+            if df[col].map(lambda v: isinstance(v, dict | list)).any():
+                import json
+
+                df[col] = df[col].map(lambda v: json.dumps(v, allow_nan=True, default=str))
+        csv, pq = self.tab_dir / f"{name}.csv", self.tab_dir / f"{name}.parquet"
+        df.to_csv(csv, index=False)
+        df.to_parquet(pq, index=False)
+        self.files += [csv, pq]
+        self.add(f"Tables: [`tables/{name}.csv`](tables/{name}.csv), "
+                 f"[`tables/{name}.parquet`](tables/{name}.parquet)", "")
+
+
+def _episode_rows(runs: Sequence[Run]) -> list[dict[str, Any]]:
+    from tampnav_bench.analysis.long_horizon import reference_length
+
+    rows = []
+    for run in runs:
+        for r in run.records:
+            decs = r.get("decisions") or []
+            rows.append({"run": run.label, "episode_id": str(r["episode_id"]),
+                         "scene_id": r.get("scene_id"), "split": r.get("split"),
+                         "end_reason": r.get("end_reason"), "error": r.get("error"),
+                         "d0": r.get("d0"), "reference_length": reference_length(r),
+                         "decisions": len(decs),
+                         "reasoned": sum(bool(d.get("reasoned")) for d in decs),
+                         **{f"m_{k}": v for k, v in sorted(r["metrics"].items())}})
+    return rows
+
+
+def _runs_section(rep: _Report, runs: Sequence[Run]) -> None:
+    rep.add("## Runs", "", "| run | folder | benchmark / split (style) | policy | episodes | "
+            "failed | command |", "|---|---|---|---|---|---|---|")
+    for r in runs:
+        failed = sum(bool(x.get("error")) for x in r.records)
+        pol = r.config.get("policy")
+        kw = r.config.get("policy_kwargs") or {}
+        if kw:
+            pol = f"{pol} {kw}"
+        rep.add(f"| {r.label} | `{r.path}` | {r.benchmark} / {r.split} ({r.style}) | {pol} | "
+                f"{len(r.records)} | {failed} | `{r.command or '?'}` |")
+    rep.add("")
+
+
+def _main_section(rep: _Report, runs: Sequence[Run]) -> None:
+    from tampnav_bench.analysis.tables import (
+        detail_table_markdown,
+        main_rows,
+        main_table_markdown,
+    )
+
+    rep.add("## Main table", "", "NE in metres (mean over episodes with a finite NE), OS / SR / "
+            "SPL / nDTW in %. R2R-style runs report NE/OS/SR/SPL, RxR-style NE/SR/SPL/nDTW "
+            "(paper Table 1).", "", main_table_markdown(runs), "### All aggregates", "",
+            detail_table_markdown(runs))
+    rep.table("main", main_rows(runs))
+    rep.table("episodes", _episode_rows(runs))
+
+
+def _depth_noise_section(rep: _Report, runs: Sequence[Run], n_resamples: int, seed: int) -> None:
+    from tampnav_bench.analysis import depth_noise
+
+    groups = [g for g in groups_differing_only_in(runs, "depth_noise_sigma")
+              if any(depth_noise.run_sigma(r) == 0 for r in g)]
+    if not groups:
+        rep.skipped.append("Depth noise: needs runs that differ only in depth_noise_sigma, one "
+                           "of them σ = 0 (`tampnav-bench depth-noise`).")
+        return
+    rep.add("## Depth noise", "", "Multiplicative noise on the selected pixel's depth, "
+            "d̃ = D(u, v)·ε with ε ~ N(1, σ²); perturbed waypoints in non-navigable space are "
+            "snapped to the nearest navigable point (paper §4.4).", "")
+    for k, g in enumerate(groups):
+        t = depth_noise.noise_table(g, n_resamples=n_resamples, seed=seed)
+        name = "depth_noise" if len(groups) == 1 else f"depth_noise_{k + 1}"
+        rep.add(depth_noise.format_markdown(t))
+        rep.figure(name, "SR under depth noise and ΔSR against σ = 0 (paired bootstrap CI)", g,
+                   lambda p, c, t=t: depth_noise.plot(t, p, c))
+        rep.table(name, t["rows"])
+
+
+def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
+                       bandwidth: float | str) -> None:
+    from tampnav_bench.analysis import reasoning, topology
+
+    rr = [r for r in runs if reasoning.has_reasoning(r)]
+    if not rr:
+        rep.skipped.append("Where reasoning happens: no run has a decision with reasoned = true "
+                           "(the baselines never reason; run e.g. `--policy tampnav "
+                           "--reasoning auto`).")
+        return
+    rep.add("## Where reasoning happens", "",
+            "Positions of the decisions taken after reasoning (decision records with "
+            "`reasoned = true`, at the decision-time pose). Location classes: doorway (≤ 0.6 m "
+            "from a door opening) > junction (skeleton branch point touching a corridor) > "
+            "corridor (hallway rooms and long narrow floor-plan space) > room; near-target "
+            "(≤ 3 m from the episode goal) overrides all. *Lift* = share of reasoning steps / "
+            "share of all decisions in the class (> 1: reasoning concentrates there).", "")
+    shares = {}
+    rows = []
+    for r in rr:
+        s = reasoning.class_shares(reasoning.decision_points(r))
+        shares[r.label] = s
+        rows += [{"run": r.label, "class": c, **v} for c, v in s.items()]
+    rep.add(reasoning.shares_markdown(shares))
+    rep.figure("reasoning_shares", "Share of reasoning steps per location class (bars) and "
+               "share of all decisions (black ticks)", rr,
+               lambda p, c: reasoning.plot_shares(shares, p, c))
+    rep.table("reasoning_shares", rows)
+    houses = reasoning.top_houses(rr, max_houses)
+    bw = f"{bandwidth} m" if not isinstance(bandwidth, str) else bandwidth
+    rep.figure("reasoning_heatmaps", f"Gaussian KDE (bandwidth {bw}) of reasoning positions on "
+               f"the {len(houses)} houses with the most reasoning steps; circles: reasoning "
+               f"steps, dots: decisions without reasoning; colour scale shared per house", rr,
+               lambda p, c: reasoning.plot_heatmaps(rr, p, houses=houses, bandwidth=bandwidth,
+                                                    caption=c))
+    rep.figure("reasoning_aggregate", "Reasoning positions over all houses in per-house "
+               "normalised coordinates (x / width, y / depth of the house), each house "
+               "weighted equally", rr, lambda p, c: reasoning.plot_aggregate(rr, p, caption=c))
+    from tampnav_bench.scenes.scene import get_scene
+
+    scene = get_scene(houses[0])
+    topo = topology.house_topology(houses[0])
+    rep.figure("topology", f"Location classes of {houses[0]} (share of navigable area), the "
+               f"house of the first heatmap row", rr,
+               lambda p, c: topology.plot_topology(scene, scene.navmap(), topo, p, caption=c))
+
+
+def _long_horizon_section(rep: _Report, runs: Sequence[Run], n_resamples: int,
+                          seed: int) -> None:
+    from tampnav_bench.analysis import long_horizon
+
+    t = long_horizon.long_horizon_table(runs, n_resamples=n_resamples, seed=seed)
+    if not any(x["n"] for x in t["totals"]):
+        rep.skipped.append(f"Long-horizon: no episode with a reference path > "
+                           f"{long_horizon.MIN_LENGTH} m in these runs.")
+        return
+    rep.add("## Long-horizon episodes", "", long_horizon.format_markdown(t))
+    rep.figure("long_horizon", "Long-horizon episodes by reference length: episodes per bin "
+               "(bars) and SR per run (curves)", runs,
+               lambda p, c: long_horizon.plot(t, p, c))
+    rep.table("long_horizon_bins", [{"bin": b["bin"], "count": b["count"],
+                                     **{f"SR {k}": v for k, v in b["sr"].items()},
+                                     **{f"n {k}": v for k, v in b["n"].items()}}
+                                    for b in t["bins"]])
+    rep.table("long_horizon_sr", t["totals"])
+
+
+def _intervention_section(rep: _Report, runs: Sequence[Run], n_resamples: int,
+                          seed: int) -> None:
+    from tampnav_bench.analysis import intervention
+
+    groups = groups_differing_only_in(runs, intervention.STRATEGY_KEY)
+    if not groups:
+        rep.skipped.append("Intervention: needs runs of one policy that differ only in "
+                           "--reasoning (auto, dense, fixed, never).")
+        return
+    rep.add("## Intervention: when to reason", "")
+    for k, g in enumerate(groups):
+        t = intervention.intervention_table(g, n_resamples=n_resamples, seed=seed)
+        name = "intervention" if len(groups) == 1 else f"intervention_{k + 1}"
+        rep.add(intervention.format_markdown(t))
+        rep.figure(name, "SR against CoT ratio per reasoning strategy", g,
+                   lambda p, c, t=t: intervention.plot(t, p, c))
+        rep.table(name, t["rows"])
+
+
+def build_report(paths: Sequence[str | Path], out: str | Path, *,
+                 labels: Sequence[str] | None = None, command: str | None = None,
+                 n_resamples: int = 10_000, seed: int = 0, max_houses: int = 3,
+                 bandwidth: float | str = 0.5, title: str | None = None) -> Path:
+    """Write ``OUT/report.md`` (+ figures and tables) for the run folders; returns its path."""
+    require("pandas", "tampnav-bench report")
+    require("pyarrow", "tampnav-bench report (Parquet tables)")
+    runs = load_runs(paths, labels)
+    rep = _Report(Path(out), command)
+    empty = [r for r in runs if not r.records]
+    runs = [r for r in runs if r.records]
+    rep.add(f"# {title or 'tampnav-bench report'}", "")
+    if command:
+        rep.add(f"Made by `{command}`.", "")
+    versions = {str(r.resolved.get("versions", {}).get("tampnav_bench")) for r in runs}
+    rep.add(f"{len(runs)} run(s); tampnav-bench {', '.join(sorted(versions))}; confidence "
+            f"intervals: percentile bootstrap over episodes, {n_resamples:,} resamples, seed "
+            f"{seed} (paired by episode id where runs are compared).", "")
+    for r in empty:
+        rep.skipped.append(f"Run `{r.path}` has no episode records yet; left out.")
+    if runs:
+        _runs_section(rep, runs)
+        _main_section(rep, runs)
+        _depth_noise_section(rep, runs, n_resamples, seed)
+        _reasoning_section(rep, runs, max_houses, bandwidth)
+        _long_horizon_section(rep, runs, n_resamples, seed)
+        _intervention_section(rep, runs, n_resamples, seed)
+    if rep.skipped:
+        rep.add("## Not in this report", "", *(f"- {s}" for s in rep.skipped), "")
+    md = rep.out / "report.md"
+    md.write_text("\n".join(rep.lines).rstrip() + "\n")
+    return md

@@ -1,0 +1,134 @@
+import json
+
+import numpy as np
+import pytest
+
+from tampnav_bench.analysis import intervention, long_horizon
+from tampnav_bench.analysis.runs import (
+    RunLoadError,
+    auto_labels,
+    common_ids,
+    groups_differing_only_in,
+    load_run,
+    load_runs,
+)
+from tampnav_bench.analysis.synthetic import make_record, write_run
+from tampnav_bench.analysis.tables import main_table_markdown
+from tampnav_bench.harness.config import RunConfig
+
+
+def test_load_run_tolerates_a_cut_off_line_and_reports_bad_folders(tmp_path):
+    d = write_run(tmp_path / "r", [make_record("1"), make_record("2", success=False)])
+    with open(d / "episodes.jsonl", "a") as f:
+        f.write('{"episode_id": "3", "metr')
+    run = load_run(d)
+    assert run.episode_ids == ["1", "2"] and run.style == "r2r"
+    assert run.metric("success").tolist() == [1.0, 0.0]
+    assert run.aggregate()["success_mean"] == pytest.approx(0.5)
+    with pytest.raises(RunLoadError, match="config.json"):
+        load_run(tmp_path)
+    with pytest.raises(RunLoadError, match="not a run folder"):
+        load_run(tmp_path / "nope")
+
+
+def test_failed_episodes_count_as_failures(tmp_path):
+    rec = make_record("1", error="policy raised ValueError")
+    del rec["metrics"]["success"]
+    run = load_run(write_run(tmp_path / "r", [rec, make_record("2")]))
+    assert run.metric("success").tolist() == [0.0, 1.0]
+
+
+def test_labels_and_groups(tmp_path):
+    a = write_run(tmp_path / "a", [make_record("1")], RunConfig(policy="oracle"))
+    b = write_run(tmp_path / "b", [make_record("1")], RunConfig(policy="random"))
+    c = write_run(tmp_path / "c", [make_record("1")],
+                  RunConfig(policy="tampnav", policy_kwargs={"reasoning": "auto"}))
+    d = write_run(tmp_path / "d", [make_record("1")],
+                  RunConfig(policy="tampnav", policy_kwargs={"reasoning": "dense"}))
+    e = write_run(tmp_path / "e", [make_record("1")],
+                  RunConfig(policy="tampnav", policy_kwargs={"reasoning": "auto"},
+                            depth_noise_sigma=0.1))
+    runs = load_runs([a, b, c, d, e])
+    assert auto_labels(runs[:2]) == ["oracle", "random"]
+    assert [r.label for r in runs][2:] == ["tampnav σ=0 reasoning=auto",
+                                           "tampnav σ=0 reasoning=dense",
+                                           "tampnav σ=0.1 reasoning=auto"]
+    assert auto_labels(runs[2:4]) == ["tampnav reasoning=auto", "tampnav reasoning=dense"]
+    groups = groups_differing_only_in(runs, "policy_kwargs.reasoning")
+    assert [[r.path.name for r in g] for g in groups] == [["c", "d"]]
+    groups = groups_differing_only_in(runs, "depth_noise_sigma")
+    assert [[r.path.name for r in g] for g in groups] == [["c", "e"]]
+    assert load_runs([a, a])[0].label.endswith("(a)")
+
+
+def test_main_table_puts_r2r_and_rxr_side_by_side(tmp_path):
+    r2r = write_run(tmp_path / "r2r", [make_record("1", ne=1.0), make_record("2", ne=3.0,
+                                                                             success=False)],
+                    RunConfig(policy="oracle"))
+    rxr = write_run(tmp_path / "rxr", [make_record("a", ndtw=0.9)],
+                    RunConfig(policy="oracle", benchmark="rxr-proc-v1"), style="rxr")
+    md = main_table_markdown(load_runs([r2r, rxr]))
+    head = md.splitlines()[2]
+    assert head == ("| Method | R2R NE↓ | R2R OS↑ | R2R SR↑ | R2R SPL↑ | RXR NE↓ | RXR SR↑ | "
+                    "RXR SPL↑ | RXR nDTW↑ |")
+    row = md.splitlines()[4]
+    assert row.startswith("| oracle | 2.00 | 50.0 | 50.0 |") and row.endswith("| 90.0 |")
+
+
+def test_long_horizon_bins():
+    assert long_horizon.bin_index(12.5) is None
+    assert long_horizon.bin_index(12.51) == 0          # 50.04 actions
+    assert long_horizon.bin_index(15.0) == 1           # 60 actions
+    assert long_horizon.bin_index(52.4) == 15          # 209.6 actions: 200–210
+    assert long_horizon.bin_index(60.0) == 16          # 240 actions: 210+
+    labels = long_horizon.bin_labels()
+    assert labels[0] == "50–60" and labels[-1] == "210+" and len(labels) == 17
+
+
+def test_long_horizon_table(tmp_path):
+    def recs(fail):
+        out = []
+        for i, L in enumerate([5.0, 13.0, 14.0, 20.0, 60.0]):
+            out.append(make_record(str(i), path=((0, 0), (L, 0)), success=i not in fail))
+        return out
+    a = write_run(tmp_path / "a", recs(set()), RunConfig(policy="oracle"))
+    b = write_run(tmp_path / "b", recs({1, 4}), RunConfig(policy="random"))
+    t = long_horizon.long_horizon_table(load_runs([a, b]), n_resamples=200)
+    assert t["mode"] == "shared"
+    assert [x["n"] for x in t["totals"]] == [4, 4]
+    assert [x["SR"] for x in t["totals"]] == [100.0, 50.0]
+    bins = {b["bin"]: b for b in t["bins"]}
+    assert bins["50–60"]["count"] == 2 and bins["210+"]["count"] == 1
+    assert bins["50–60"]["sr"]["random"] == 50.0 and bins["210+"]["sr"]["random"] == 0.0
+    md = long_horizon.format_markdown(t)
+    assert "| 210+ | 1 | 100.0 | 0.0 |" in md
+
+
+def test_intervention_table(tmp_path):
+    paths = []
+    for strat, every, fails in (("dense", 1, set()), ("fixed", 3, {0, 1}), ("auto", 4, {0}),
+                                ("never", 0, {0, 1, 2})):
+        recs = []
+        for i in range(6):
+            flags = [every > 0 and k % every == 0 for k in range(4)]
+            recs.append(make_record(str(i), reasoned=flags, success=i not in fails))
+        paths.append(write_run(tmp_path / strat, recs,
+                               RunConfig(policy="tampnav", policy_kwargs={"reasoning": strat})))
+    runs = load_runs(paths[::-1])  # order does not matter
+    t = intervention.intervention_table(runs, n_resamples=500)
+    rows = {r["strategy"]: r for r in t["rows"]}
+    assert [r["strategy"] for r in t["rows"]] == ["dense", "fixed", "auto", "never"]
+    assert rows["dense"]["cot_ratio"] == 100.0 and rows["never"]["cot_ratio"] == 0.0
+    assert rows["fixed"]["cot_ratio"] == 50.0 and rows["auto"]["cot_ratio"] == 25.0
+    assert rows["auto"]["call_reduction"] == pytest.approx(75.0)
+    assert rows["fixed"]["dSR"] == pytest.approx(-100 * 2 / 6)
+    md = intervention.format_markdown(t)
+    assert "| auto | 25.0 | 83.3 |" in md and "−75.0%" in md
+
+
+def test_common_ids(tmp_path):
+    a = write_run(tmp_path / "a", [make_record(i) for i in "123"])
+    b = write_run(tmp_path / "b", [make_record(i) for i in "32"], RunConfig(seed=1))
+    assert common_ids(load_runs([a, b])) == ["2", "3"]
+    assert json.loads((a / "config.json").read_text())["benchmark"]["style"] == "r2r"
+    assert np.isfinite(load_run(a).metric("ne")).all()
