@@ -133,3 +133,15 @@ def test_run_record_writes_one_file_per_episode(tmp_path, tiny_scene):
                  "--out", str(out), "--no-progress"]) == 0
     assert sorted(p.name for p in (out / "recordings").iterdir()) == ["1.rrd", "2.rrd"]
     assert json.loads((out / "config.json").read_text())["config"]["record"] is True
+
+
+def test_a_failing_recording_does_not_fail_the_episode(tmp_path, tiny_sim):
+    from types import SimpleNamespace
+
+    from tampnav_bench.analysis.recording import EpisodeRecorder
+
+    rec = EpisodeRecorder(tmp_path)
+    with pytest.warns(RuntimeWarning, match="recording is dropped"):
+        rec.on_reset(SimpleNamespace(sim=tiny_sim), object(), {}, {})  # not an Episode
+    rec.on_step(SimpleNamespace(sim=tiny_sim), {"step": 0}, {}, {})  # no-op, no error
+    rec.on_end(SimpleNamespace(sim=tiny_sim), {})

@@ -220,7 +220,7 @@ def test_oracle_fallbacks_are_counted():
     out = pol.act(make_obs(path=path, depth=walls))
     assert isinstance(out.action, WaypointAction) and out.extra["mode"] == "waypoint"
     assert out.action.distance == pytest.approx(1.5) and out.action.heading == pytest.approx(0)
-    assert out.extra["fallbacks"] == {"path_far": 0, "floor": 0, "waypoint": 1}
+    assert out.extra["fallbacks"] == {"corner": 0, "path_far": 0, "floor": 0, "waypoint": 1}
     out = pol.act(make_obs(step=1, path=path, depth=walls))
     assert out.extra["fallbacks"]["waypoint"] == 2
     pol.reset(INFO, 0)
@@ -239,7 +239,22 @@ def test_oracle_fallbacks_are_counted():
     # no progress since that floor decision: not again (no oscillation), a waypoint instead
     out = pol.act(make_obs(step=1, path=path, depth=depth))
     assert out.extra["mode"] == "waypoint"
-    assert out.extra["fallbacks"] == {"path_far": 0, "floor": 1, "waypoint": 1}
+    assert out.extra["fallbacks"] == {"corner": 0, "path_far": 0, "floor": 1, "waypoint": 1}
+
+
+def test_oracle_steps_outside_a_hidden_bend():
+    # the path turns right 2 m ahead, round a "jamb" hiding everything to the right
+    bend = np.vstack([straight_path(2.0)[:-1], straight_path(4.0, -math.pi / 2, (2.0, 0.0))])
+    depth = make_obs().depth.copy()
+    depth[0, :, 84:] = 1.0
+    depth[3] = 0.3
+    pol = OraclePolicy()
+    pol.reset(INFO, 0)
+    obs = make_obs(path=bend, depth=depth)
+    out = pol.act(obs)
+    assert out.extra["mode"] == "corner" and out.extra["fallbacks"]["corner"] == 1
+    assert np.linalg.norm(lift_action(obs, out.action) - [2.354, 0.354, 0.0]) < 0.1
+    assert OraclePolicy(corner_offset=0).act(obs).extra["mode"] == "path"
 
 
 def test_oracle_needs_privileged_info():
@@ -319,17 +334,17 @@ def test_forward_policy():
 
 def test_blind_policy():
     assert instruction_headings("Walk ahead. Turn LEFT into the hall; go right! Turn around."
-                                "\nGo back outside. Stop.") == [
+                                "\nGo back outside. Go on") == [
         0.0, math.pi / 2, -math.pi / 2, math.pi, math.pi, 0.0]
+    assert instruction_headings("Go left. Stop by the bed. Then turn right.") == [math.pi / 2]
     assert instruction_headings("Walk past the bright leftover boxes.") == [0.0]  # whole words
     assert instruction_headings("  ...  ") == []
     assert BlindPolicy.requires == frozenset()
     pol = BlindPolicy()
     pol.reset(INFO, 0)
-    outs = [pol.act(make_obs(step=i, with_depth=False)).action for i in range(4)]
-    assert outs[:3] == [WaypointAction(2.5, 0.0), WaypointAction(2.5, math.pi / 2),
-                        WaypointAction(2.5, 0.0)]
-    assert isinstance(outs[3], StopAction)
+    outs = [pol.act(make_obs(step=i, with_depth=False)).action for i in range(3)]
+    assert outs[:2] == [WaypointAction(2.5, 0.0), WaypointAction(2.5, math.pi / 2)]
+    assert isinstance(outs[2], StopAction)
 
 
 # ------------------------------------------------------------------- through the harness

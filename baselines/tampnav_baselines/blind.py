@@ -23,17 +23,23 @@ _TURNS: dict[str, float] = {
 }
 
 
+_STOPS = frozenset({"stop", "wait"})
+
+
 def instruction_headings(instruction: str) -> list[float]:
     """One relative heading per non-empty sentence, from its first turn keyword.
 
     ``around``/``back`` → π, ``left`` → +π/2, ``right`` → −π/2 (whole words,
-    case-insensitive), none → 0 (straight on).
+    case-insensitive), none → 0 (straight on). A sentence starting with "stop" or "wait"
+    ("Stop by the bed.") ends the plan.
     """
     out = []
     for sentence in _SENTENCE.split(instruction):
         words = [w.lower() for w in _WORD.findall(sentence)]
         if not words:
             continue
+        if words[0] in _STOPS:
+            break
         out.append(next((_TURNS[w] for w in words if w in _TURNS), 0.0))
     return out
 

@@ -26,9 +26,9 @@ from tampnav_bench.envs.actions import (
 )
 from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation, PolicyOutput
 
-#: Decision modes recorded in ``extra["mode"]``; all but ``path`` and ``stop`` are fallbacks.
+#: Decision modes recorded in ``extra["mode"]`` (see :class:`OraclePolicy`).
 MODES = ("path", "corner", "path_far", "floor", "waypoint", "stop")
-FALLBACKS = ("path_far", "floor", "waypoint")
+FALLBACKS = ("corner", "path_far", "floor", "waypoint")
 
 
 class OraclePolicy:
@@ -38,23 +38,34 @@ class OraclePolicy:
     otherwise sample the privileged shortest path (odometry frame, on the floor) at arc
     lengths ``min_lookahead``, ``min_lookahead + spacing``, … ``lookahead`` (the path's end
     when it is closer), project those points into every view with ``cam_to_odom`` and K,
-    and point at the farthest *visible* one (``path``): its rounded pixel is inside the image
-    and the rendered depth there agrees with its camera z within ``abs_tol + rel_tol·z``
-    (not occluded). Among views that see it, the pixel nearest the image centre wins.
+    and point at the farthest *visible* one (mode ``path``): its rounded pixel is inside the
+    image and the rendered depth there agrees with its camera z within
+    ``abs_tol + rel_tol·z`` (not occluded). Among views seeing it, the pixel nearest the
+    image centre wins.
 
-    The cameras cannot see the floor within ~1.25 m of the agent (45° down at 1.25 m), so
-    when the path turns round a door jamb right beside the agent, no point within the
-    lookahead may be visible. Then, in order (each counted in ``PolicyOutput.extra``:
-    ``mode`` per decision, ``fallbacks`` = counts so far in the episode):
+    The cameras cannot see the floor within ~1.25 m of the agent (level cameras with a 45°
+    half-FOV at 1.25 m), and a taut path hugs door jambs, so the other modes exist mostly
+    for doorways. Every decision records ``mode`` and ``geodesic`` in ``PolicyOutput.extra``,
+    and ``fallbacks``: the episode's counts so far of ``path_far``, ``floor`` and
+    ``waypoint``.
 
-    * ``path_far`` — the nearest visible path point beyond ``lookahead`` (up to ``max_far``);
-    * ``floor`` — the visible floor pixel (lifted z within 2 cm of 0) within ``floor_reach``
-      of the path that most shortens the remaining path length (by ≥ ``min_progress``).
-      ``floor_reach`` stays below wall thickness + agent radius (0.2 m), so a floor point
-      can never be matched with the path on the far side of a wall; skipped right after a
-      fallback that made no progress;
-    * ``waypoint`` — a :class:`WaypointAction` towards the path point ``waypoint_distance``
-      ahead: not a pointing action, the last resort.
+    * ``corner`` — the farthest visible point is a bend sharper than ``corner_angle`` before
+      the lookahead (the rest hidden behind a jamb): point at the floor ``corner_offset``
+      outside the bend instead, if visible, so that the agent does not stop against the
+      jamb where it could see nothing onward;
+    * ``floor`` — a visible floor pixel (lifted z within ``floor_tol`` of 0) within
+      ``floor_reach`` of a path point at arc length s, whose gain s − distance exceeds
+      the visible path point's by ``floor_margin`` (or when no path point is visible).
+      ``floor_reach`` stays below wall thickness + agent radius (0.2 m), so a floor point is
+      never matched with the path on the far side of a wall;
+    * ``path_far`` — no path point within the lookahead is visible: the nearest visible
+      one beyond it (up to ``max_far``);
+    * ``waypoint`` — nothing visible to point at: a :class:`WaypointAction` towards the path
+      point ``waypoint_distance`` ahead. Not a pointing action; the last resort.
+
+    ``corner`` and ``floor`` are skipped right after a decision other than ``path`` that did
+    not bring the agent ``min_progress / 2`` closer (no oscillation). On generated houses
+    this reaches SR 1.0, with 3-10 % of the decisions waypoints (more in bigger houses).
     """
 
     version: ClassVar[str] = "oracle-v1"
@@ -136,7 +147,7 @@ class OraclePolicy:
             s = s[s > self.lookahead + 1e-9]
             hit = self._visible(obs, point_along(path, s), farthest=False) if len(s) else None
             mode = "path_far"
-        if hit is not None and mode == "path" and self.corner_offset > 0:
+        if hit is not None and mode == "path" and self.corner_offset > 0 and not stalled:
             corner = self._corner_target(path, float(s[hit[0]]), min(self.lookahead, total))
             seen = None if corner is None else self._visible(obs, corner[None], farthest=True)
             if seen is not None:
@@ -167,8 +178,8 @@ class OraclePolicy:
         return PolicyOutput(action=action, extra=info)
 
     def _stalled(self, geo: float) -> bool:
-        """True when the previous decision was a fallback that did not get closer."""
-        return (self._last is not None and self._last[0] in FALLBACKS
+        """True when the previous decision was not a plain path point and did not get closer."""
+        return (self._last is not None and self._last[0] not in ("path", "stop")
                 and geo > self._last[1] - self.min_progress / 2)
 
     def _lookaheads(self, total: float) -> np.ndarray:

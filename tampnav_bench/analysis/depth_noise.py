@@ -168,31 +168,50 @@ def format_markdown(table: dict[str, Any]) -> str:
 
 
 def plot(table: dict[str, Any], path: Path, caption: str | None = None) -> Path:
-    """SR per σ (left) and ΔSR with its paired CI (right)."""
-    from tampnav_bench.analysis.plots import figure, save
+    """SR, SPL, nDTW per σ (left) and ΔSR, ΔSPL with their paired CIs (right)."""
+    from tampnav_bench.analysis.plots import RUN_COLOURS, figure, save
 
     rows = table["rows"]
     s = np.array([r["sigma"] for r in rows])
-    sr = np.array([r["SR"] for r in rows])
-    d = np.array([r["dSR"] for r in rows])
-    lo = np.array([r["dSR_lo"] for r in rows])
-    hi = np.array([r["dSR_hi"] for r in rows])
-    fig, (a1, a2) = figure(1, 2, size=(9.0, 3.4))
-    a1.plot(s, sr, "o-", color="C0")
-    for x, y in zip(s, sr):
-        a1.annotate(f"{y:.1f}", (x, y), textcoords="offset points", xytext=(0, 6),
-                    ha="center", fontsize=8)
+    ticks = (s, [f"{v:g}" for v in s])
+    fig, (a1, a2) = figure(1, 2, size=(9.6, 3.6))
+    vals = []
+    for i, (col, marker) in enumerate((("SR", "o"), ("SPL", "s"), ("nDTW", "^"))):
+        y = np.array([r[col] for r in rows])
+        vals.append(y)
+        a1.plot(s, y, "-", marker=marker, color=RUN_COLOURS[i], label=col)
+        if col == "SR":
+            for x, v in zip(s, y):
+                a1.annotate(f"{v:.1f}", (x, v), textcoords="offset points", xytext=(0, 6),
+                            ha="center", fontsize=7, color=RUN_COLOURS[i])
+    allv = np.concatenate(vals)
+    allv = allv[np.isfinite(allv)]
+    lo = max(0.0, float(allv.min()) - 8) if len(allv) else 0.0
+    hi = float(allv.max()) + 9 if len(allv) else 100.0
+    a1.set_ylim(lo, hi)
+    a1.set_yticks([t for t in a1.get_yticks() if lo <= t <= min(hi, 100)])
     a1.set_xlabel("depth noise σ")
-    a1.set_ylabel("SR (%)")
-    a1.set_title(f"SR vs σ ({table['n_episodes']} episodes)", fontsize=10)
-    a1.set_xticks(s, [f"{v:g}" for v in s])
-    a1.set_ylim(max(0, np.nanmin(sr) - 10), min(100, np.nanmax(sr) + 8))
+    a1.set_ylabel("%")
+    a1.set_xticks(*ticks)
+    a1.legend(fontsize=7, loc="best")
+    a1.set_title(f"Metrics vs σ ({table['n_episodes']} episodes)", fontsize=10)
     a2.axhline(0, color="#888", lw=0.8)
-    a2.errorbar(s, d, yerr=[d - lo, hi - d], fmt="o", color="C3", capsize=4)
+    span = 2.0
+    dx = 0.012 * (s.max() - s.min() if len(s) > 1 else 1.0)
+    for i, col in enumerate(("SR", "SPL")):
+        d = np.array([r[f"d{col}"] for r in rows])
+        lo_ = np.array([r[f"d{col}_lo"] for r in rows])
+        hi_ = np.array([r[f"d{col}_hi"] for r in rows])
+        a2.errorbar(s + (i - 0.5) * 2 * dx, d, yerr=[d - lo_, hi_ - d], fmt="os"[i],
+                    color=RUN_COLOURS[i], capsize=4, label=f"Δ{col}")
+        span = max(span, float(np.nanmax(np.abs(np.concatenate([lo_, hi_])))) * 1.15)
+    a2.set_ylim(-span, span)
     a2.set_xlabel("depth noise σ")
-    a2.set_ylabel("Δ SR vs σ = 0 (points)")
-    a2.set_title(f"ΔSR, paired bootstrap {int(table['confidence'] * 100)}% CI", fontsize=10)
-    a2.set_xticks(s, [f"{v:g}" for v in s])
+    a2.set_ylabel("Δ vs σ = 0 (points)")
+    a2.set_title(f"Δ against σ = 0, paired bootstrap {int(table['confidence'] * 100)}% CI",
+                 fontsize=10)
+    a2.set_xticks(*ticks)
+    a2.legend(fontsize=7, loc="best")
     return save(fig, path, caption)
 
 

@@ -31,10 +31,12 @@ with (x₀, y₀) the navmap's ``origin`` (logged in the ``episode`` text). Set 
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import os
 import re
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -97,6 +99,25 @@ def _png(img: np.ndarray) -> bytes:
     buf = io.BytesIO()
     Image.fromarray(img).save(buf, format="PNG")
     return buf.getvalue()
+
+
+def _contained(hook):
+    """A recording failure must not fail the episode: warn, drop this recording, go on."""
+    @functools.wraps(hook)
+    def wrapper(self, *args, **kwargs):
+        try:
+            return hook(self, *args, **kwargs)
+        except Exception as e:  # noqa: BLE001 - side output only
+            warnings.warn(f"recording {self._path}: {hook.__name__} failed "
+                          f"({type(e).__name__}: {e}); this episode's recording is dropped",
+                          RuntimeWarning, stacklevel=2)
+            try:
+                self.close()
+            except Exception:  # noqa: BLE001
+                pass
+            self._rec = None
+            return None
+    return wrapper
 
 
 class EpisodeRecorder:
@@ -193,6 +214,7 @@ class EpisodeRecorder:
 
     # ---------------------------------------------------------------- observer protocol
 
+    @_contained
     def on_reset(self, env, episode, obs: dict, info: dict) -> None:
         """Open ``<episode_id>.rrd`` and log the static scene, the task and the first views."""
         rr = self.rr
@@ -244,6 +266,7 @@ class EpisodeRecorder:
         self._time(0, env)
         self._log_observation(env, obs, info)
 
+    @_contained
     def on_step(self, env, decision: dict, obs: dict, info: dict) -> None:
         """Log decision k at time k (what it chose on the views of time k), then time k + 1."""
         if self._rec is None:
@@ -287,6 +310,7 @@ class EpisodeRecorder:
         fresh = decision.get("kind") != "stop" and not decision.get("invalid")
         self._log_observation(env, obs, info, images=fresh)
 
+    @_contained
     def on_end(self, env, record: dict) -> None:
         """Log the result, close the file (``.partial`` → ``.rrd``) and write the MP4."""
         if self._rec is None:

@@ -28,6 +28,9 @@ from typing import Any
 from tampnav_bench.analysis._extras import require
 from tampnav_bench.analysis.runs import Run, groups_differing_only_in, load_runs
 
+#: Runs drawn side by side in the reasoning heatmaps.
+MAX_HEATMAP_RUNS = 4
+
 
 def invocation() -> str:
     """The command line of this process, as ``tampnav-bench …`` when run through the CLI."""
@@ -196,11 +199,14 @@ def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
     rep.table("reasoning_shares", rows)
     houses = reasoning.top_houses(rr, max_houses)
     bw = f"{bandwidth} m" if not isinstance(bandwidth, str) else bandwidth
+    shown = rr[:MAX_HEATMAP_RUNS]
+    more = (f" (first {MAX_HEATMAP_RUNS} of {len(rr)} runs with reasoning; "
+            f"`tampnav-bench analyze reasoning` draws any others)" if len(rr) > len(shown) else "")
     rep.figure("reasoning_heatmaps", f"Gaussian KDE (bandwidth {bw}) of reasoning positions on "
                f"the {len(houses)} houses with the most reasoning steps; circles: reasoning "
-               f"steps, dots: decisions without reasoning; colour scale shared per house", rr,
-               lambda p, c: reasoning.plot_heatmaps(rr, p, houses=houses, bandwidth=bandwidth,
-                                                    caption=c))
+               f"steps, dots: decisions without reasoning; colour scale shared per house{more}",
+               shown, lambda p, c: reasoning.plot_heatmaps(shown, p, houses=houses,
+                                                           bandwidth=bandwidth, caption=c))
     rep.figure("reasoning_aggregate", "Reasoning positions over all houses in per-house "
                "normalised coordinates (x / width, y / depth of the house), each house "
                "weighted equally", rr, lambda p, c: reasoning.plot_aggregate(rr, p, caption=c))

@@ -17,8 +17,9 @@ Every navigable cell of the :class:`~tampnav_bench.sim.navmap.NavMap` gets one c
 ``room``
     everything else: room interiors.
 ``near_target``
-    per episode, not stored: within ``near_target_radius`` (3 m, Euclidean) of the episode's
-    goal (:meth:`TopologyMap.classify`).
+    per episode, not stored: geodesic distance to the episode's goal over the navigable cells
+    below ``near_target_radius`` (3 m, VLN-CE's success radius; fast marching, so the disc
+    does not leak through walls) (:meth:`TopologyMap.classify`).
 
 Precedence, highest first: near_target > doorway > junction > corridor > room. Near-target
 wins because the paper counts the target's surroundings as a decision juncture of its own;
@@ -235,6 +236,7 @@ class TopologyMap:
     """Free width (m) of the skeleton run each navigable cell is closest to (0 elsewhere)."""
     params: TopologyParams = field(default_factory=TopologyParams)
     _nearest: np.ndarray | None = field(default=None, repr=False)
+    _targets: dict = field(default_factory=dict, repr=False)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -248,38 +250,76 @@ class TopologyMap:
         iy = np.clip(np.round(u[:, 1]).astype(int), 0, self.shape[0] - 1)
         return iy, ix
 
-    def codes_at(self, xy: np.ndarray) -> np.ndarray:
-        """Class codes at points (K×2); a point off the navigable cells takes its nearest one."""
+    def nearest_cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(iy, ix) of the navigable cell nearest to each point (K×2)."""
         if self._nearest is None:
             nav = self.labels > 0
             if nav.any():
-                _, (ny, nx) = ndimage.distance_transform_edt(~nav, return_indices=True)
-                self._nearest = self.labels[ny, nx]
+                _, idx = ndimage.distance_transform_edt(~nav, return_indices=True)
+                self._nearest = idx
             else:
-                self._nearest = self.labels
+                self._nearest = np.indices(self.shape)
         iy, ix = self.cell_of(xy)
-        return self._nearest[iy, ix]
+        return self._nearest[0][iy, ix], self._nearest[1][iy, ix]
+
+    def codes_at(self, xy: np.ndarray) -> np.ndarray:
+        """Class codes at points (K×2); a point off the navigable cells takes its nearest one."""
+        iy, ix = self.nearest_cells(xy)
+        return self.labels[iy, ix]
+
+    def target_distance(self, goal: Sequence[float]) -> np.ndarray:
+        """Geodesic distance (m) from ``goal`` over the navigable cells (fast marching).
+
+        Computed in a window of the near-target radius + 0.5 m; inf beyond it and on cells the
+        goal cannot reach.
+        """
+        import skfmm
+
+        key = (round(float(goal[0]), 4), round(float(goal[1]), 4))
+        cached = self._targets.get(key)
+        if cached is not None:
+            return cached
+        r = self.params.near_target_radius + 0.5
+        gy, gx = (int(v[0]) for v in self.nearest_cells(np.asarray(key)[None]))
+        k = int(np.ceil(r / self.cell)) + 1
+        y0, y1 = max(gy - k, 0), min(gy + k + 1, self.shape[0])
+        x0, x1 = max(gx - k, 0), min(gx + k + 1, self.shape[1])
+        nav = self.labels[y0:y1, x0:x1] > 0
+        phi = np.ones(nav.shape)
+        phi[gy - y0, gx - x0] = -1.0
+        out = np.full(self.shape, np.inf)
+        try:
+            d = skfmm.distance(np.ma.MaskedArray(phi, ~nav), dx=self.cell)
+            win = np.where(np.ma.getmaskarray(d), np.inf, np.ma.filled(d, np.inf))
+        except ValueError:  # an isolated goal cell: nothing to march through
+            win = np.where(phi < 0, 0.0, np.inf)
+        out[y0:y1, x0:x1] = np.abs(win) + self.cell / 2
+        out[gy, gx] = 0.0
+        if len(self._targets) > 256:
+            self._targets.clear()
+        self._targets[key] = out
+        return out
 
     def classify(self, xy: Sequence[Sequence[float]] | np.ndarray,
                  goal: Sequence[float] | None = None) -> list[str]:
-        """Class names at points (K×2), with ``near_target`` when within range of ``goal``."""
+        """Class names at points (K×2), with ``near_target`` near ``goal``.
+
+        Near means a geodesic distance over the navigable cells below the near-target radius.
+        """
         pts = np.asarray(xy, dtype=float).reshape(-1, 2)
-        codes = self.codes_at(pts)
+        iy, ix = self.nearest_cells(pts)
+        codes = self.labels[iy, ix]
         names = [CLASSES[c - 1] if c > 0 else "room" for c in codes]
         if goal is not None:
-            g = np.asarray(goal, dtype=float)[:2]
-            near = np.linalg.norm(pts - g, axis=1) < self.params.near_target_radius
+            near = self.target_distance(goal)[iy, ix] < self.params.near_target_radius
             names = ["near_target" if n else name for n, name in zip(near, names)]
         return names
 
     def with_target(self, goal: Sequence[float]) -> np.ndarray:
-        """The label grid with the near-target disc of ``goal`` applied."""
-        ny, nx = self.shape
-        gx = self.origin[0] + self.cell * np.arange(nx)
-        gy = self.origin[1] + self.cell * np.arange(ny)
-        d = np.hypot(gx[None, :] - goal[0], gy[:, None] - goal[1])
+        """The label grid with the near-target region of ``goal`` applied."""
         out = self.labels.copy()
-        out[(out > 0) & (d < self.params.near_target_radius)] = CODE["near_target"]
+        near = self.target_distance(goal) < self.params.near_target_radius
+        out[(out > 0) & near] = CODE["near_target"]
         return out
 
     def area_shares(self) -> dict[str, float]:
@@ -450,14 +490,13 @@ def plot_topology(scene, navmap, topo: TopologyMap, path, *, goal=None,
     """A top-down map of the house with its labels (and a goal's near-target disc)."""
     from matplotlib.patches import Patch
 
-    from tampnav_bench.analysis.plots import figure, save
-    from tampnav_bench.viz.preview import draw_topdown
+    from tampnav_bench.analysis.plots import draw_basemap, figure, save
 
     (bx0, by0), (bx1, by1) = scene.spec.bounds
     w, h = bx1 - bx0 + 1, by1 - by0 + 1
     scale = min(14 / w, 10 / h, 1.0)
-    fig, ax = figure(size=(max(w * scale, 6), max(h * scale, 4) + 0.9))
-    draw_topdown(ax, scene, navmap, labels=True, objects=True)
+    fig, ax = figure(size=(max(w * scale, 6) + 2.2, max(h * scale, 4) + 0.6))
+    draw_basemap(ax, scene, objects=True)
     lab = topo.labels if goal is None else topo.with_target(goal)
     draw_labels(ax, topo, lab)
     if goal is not None:
@@ -466,10 +505,12 @@ def plot_topology(scene, navmap, topo: TopologyMap, path, *, goal=None,
     names = CLASSES if goal is not None else CLASSES[:-1]
     ax.legend(handles=[Patch(color=COLOURS[c], label=f"{c} ({shares.get(c, 0) * 100:.0f}%)"
                              if c in shares else c) for c in names],
-              loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=len(names), fontsize=7,
-              frameon=False)
-    ax.set_title(f"{topo.scene_id}: topology labels (share of navigable area); "
-                 f"dots = skeleton, × = junction centres", fontsize=8)
+              loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False,
+              title="class (area)", title_fontsize=7)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{topo.scene_id}: location classes; dots = floor-plan skeleton, "
+                 f"× = junction centres", fontsize=8)
     return save(fig, path, caption)
 
 

@@ -66,6 +66,8 @@ SIZE_WEIGHT = {"tiny": 0.25, "small": 0.5, "medium": 1.0, "large": 1.5}
 TOKEN_LENGTH = 200
 #: Decimals kept for positions (metres): 0.1 mm.
 DECIMALS = 4
+#: Geodesic fields over-estimate the tightened shortest path by up to about this factor.
+FIELD_EXCESS = 1.008
 #: Reference paths are simplified to within this distance of the navmap's path, metres.
 SIMPLIFY_TOL = 0.005
 #: Smallest clearance (metres to the nearest obstacle) of a start or goal cell.
@@ -95,7 +97,7 @@ class Sampling:
 
 SAMPLING = {
     "r2r": Sampling(5.0, 2.0, 2.0, 20.0, 4.0, 0.08, 4),
-    "rxr": Sampling(7.0, 2.0, 3.0, 35.0, 5.0, 0.06, 3, waypoints=(0.2, 0.55, 0.25)),
+    "rxr": Sampling(7.0, 2.0, 3.0, 35.0, 5.0, 0.08, 3, waypoints=(0.2, 0.55, 0.25)),
 }
 
 
@@ -264,8 +266,11 @@ def _rng(job: HouseJob) -> np.random.Generator:
 
 @dataclass(frozen=True)
 class _Via:
-    """Waypoint cells (start side first), their fields, the geodesic length of the path from
-    the first waypoint on (``rest``) and the goal distance of the first waypoint (``near``)."""
+    """Waypoints of a group of rxr paths.
+
+    Their cells (start side first) and fields, the geodesic length of the path from the first
+    waypoint on (``rest``) and the goal distance of the first waypoint (``near``).
+    """
 
     cells: list[int]
     fields: list[Any]
@@ -298,6 +303,8 @@ class _House:
         self.iy, self.ix, self.xy, self.room = iy[keep], ix[keep], xy[keep], room[keep]
         cls0 = (self.iy * 7 + self.ix) % 5 == 0
         self.goal_ok = cls0 if job.seen else ~cls0
+        #: Hallway cells: a start and a goal both in (pieces of) the hallway are one room.
+        self.hall = np.array([self.view.room_types[r] == "hallway" for r in self.room], bool)
         self.bin_use = np.zeros(len(LONG_BIN_EDGES), dtype=int)
         doors = Counter(r for d in self.view.spec.doors for r in d.rooms)
         #: Rooms a path can pass through without doubling back (two doors or more).
@@ -324,22 +331,27 @@ class _House:
             self._extreme = np.flatnonzero(far & self.goal_ok)
         return self._extreme
 
-    def target(self, tail: bool, reach: float) -> float | None:
-        """A target geodesic distance (metres) for the next start."""
+    def target(self, tail: bool, reach: float) -> tuple[float, float] | None:
+        """Range of geodesic-field values (metres) from which the next start is drawn.
+
+        Main part: ±0.5 m around a draw of the style's distribution. Tail: the long-horizon
+        bin used least so far in this house among those the goal's field reaches, with its
+        lower edge raised by FIELD_EXCESS (the field over-estimates the tightened path).
+        """
         s = self.s
         if not tail:
             while True:
                 d = s.offset + self.rng.gamma(s.shape, s.scale)
                 if d <= s.cap:
-                    return float(d)
+                    return float(d) - 0.5, float(d) + 0.5
         edges = [*LONG_BIN_EDGES, math.inf]
-        ok = [b for b in range(len(LONG_BIN_EDGES)) if edges[b] + 0.5 < reach]
+        lows = [e * FIELD_EXCESS + 0.05 for e in LONG_BIN_EDGES]
+        ok = [b for b in range(len(LONG_BIN_EDGES)) if lows[b] + 0.2 < reach]
         if not ok:
             return None
         least = min(self.bin_use[b] for b in ok)
         b = [b for b in ok if self.bin_use[b] == least][0]
-        hi = min(edges[b + 1], reach - 0.25)
-        return float(self.rng.uniform(edges[b], hi))
+        return lows[b], min(edges[b + 1], reach)
 
     def run(self) -> list[dict[str, Any]]:
         """All episodes of the job (dicts of raw fields, ids assigned by the caller).
@@ -358,7 +370,7 @@ class _House:
             vals = self.values(fld)
             reach = float(np.max(np.where(np.isfinite(vals), vals, 0.0)))
             via = self._waypoints(g, fld)
-            other = self.room != self.room[g]
+            other = (self.room != self.room[g]) & ~(self.hall & self.hall[g])
             if via is not None:
                 d_first = self.values(via.fields[0])
                 total = d_first + via.rest
@@ -369,18 +381,19 @@ class _House:
                 if len(out) >= self.job.n:
                     break
                 attempts += 1
-                d = self.target(tail, reach)
-                if d is None:
+                span = self.target(tail, reach)
+                if span is None:
                     break
+                lo, hi = span
                 if via is None:
-                    st = self._pick(other & (np.abs(vals - d) < 0.5))
+                    st = self._pick(other & (vals >= lo) & (vals <= hi))
                 else:
-                    lo, hi = self.s.detour
-                    ok = other & (total >= lo * vals) & (
-                        total <= np.minimum(hi * vals, self.s.max_length))
+                    ok = other & (total >= self.s.detour[0] * vals) & (
+                        total <= np.minimum(self.s.detour[1] * vals, self.s.max_length))
                     st = None
-                    for tol in (1.0, 3.0):
-                        if (st := self._pick(ok & (np.abs(vals - d) < tol))) is not None:
+                    for tol in (0.5, 2.5):
+                        st = self._pick(ok & (vals >= lo - tol) & (vals <= hi + tol))
+                        if st is not None:
                             break
                 if st is None:
                     continue
@@ -453,7 +466,8 @@ class _House:
             for r in np.unique(self.room):
                 if self.view.room_types[int(r)] != "hallway":
                     idx = np.flatnonzero(self.room == r)
-                    cells += [int(idx[np.argmax(clear[idx])]), int(idx[self.rng.integers(len(idx))])]
+                    rand = int(idx[self.rng.integers(len(idx))])
+                    cells += [int(idx[np.argmax(clear[idx])]), rand]
             self._pool = np.array(cells, dtype=int)
         return self._pool
 

@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 import re
 import string
-from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,8 +45,6 @@ CAMERA_HEIGHT = 1.25
 RAY_GROUPS = np.array(
     [int(g in (GROUP_STRUCTURE, GROUP_FURNITURE_INSTANCE)) for g in range(6)], dtype=np.uint8
 )
-#: Spacing of the ground-truth locations the facts are indexed by, metres.
-STEP = 0.25
 #: Largest distance from the path to an object's footprint for it to be "passed" (per style).
 PASS_RANGE = {"r2r": 1.75, "rxr": 2.25}
 #: Largest distance from the goal to an object's footprint for "stop next to it".
@@ -328,9 +325,10 @@ def _turns(locs: np.ndarray) -> list[Turn]:
 def _visits(view: HouseView, locs: np.ndarray) -> list[Visit]:
     """Runs of room labels along the path, short runs merged, hallway pieces joined."""
     lab = view.rooms_at(locs)
+    first = int(lab[lab >= 0][0]) if (lab >= 0).any() else 0
     for i in range(len(lab)):
         if lab[i] < 0:
-            lab[i] = lab[i - 1] if i else max(int(lab[lab >= 0][0]) if (lab >= 0).any() else 0, 0)
+            lab[i] = lab[i - 1] if i else first
     runs: list[list[int]] = []
     for i, r in enumerate(lab):
         if runs and runs[-1][0] == r:
@@ -440,9 +438,11 @@ def describe_path(view: HouseView, locs: np.ndarray, start_yaw: float, style: st
 
 
 def _door_side(view: HouseView, locs: np.ndarray, i0: int, c: int, door_id: int) -> str:
-    """Side of the door crossed at location ``c``, judged from the travel direction over the
-    stretch before it (about three to one metres back): a door in a wall running along that
-    direction is on the left or right, else ahead."""
+    """Side (left, right, ahead) of the door crossed at location ``c``.
+
+    Left or right when its wall runs along the travel direction of the stretch before it
+    (three to one metres back), else ahead.
+    """
     a, b = max(i0, c - 12), max(i0, c - 4)
     d = locs[b] - locs[a]
     n = float(np.hypot(*d))
@@ -521,7 +521,9 @@ def _stop(view: HouseView, locs: np.ndarray, visits: list[Visit]) -> Landmark | 
 T_START_TURN = {
     "left": ("turn left", "turn to your left", "make a left", "face left"),
     "right": ("turn right", "turn to your right", "make a right", "face right"),
-    "around": ("turn around", "turn to face the other way", "spin around", "turn all the way around"),
+    "around": (
+        "turn around", "turn to face the other way", "spin around", "turn all the way around",
+    ),
 }
 T_EXIT = (
     "exit the {room}", "walk out of the {room}", "leave the {room}", "go out of the {room}",
@@ -611,15 +613,15 @@ T_START_FACING = (
     "Standing in the {room}, you can see the {lm} ahead of you.",
     "In the {room}, the {lm} is right in front of you.",
 )
-T_WHERE_LM = ("In the {room}, {clause}", "Inside the {room}, {clause}", "Once in the {room}, {clause}")
 CONNECT = (", then ", " and ", ", and then ", ". Then ", ". ", ", ")
 RXR_OPEN = ("Now ", "Next, ", "After that, ", "From there, ", "", "", "")
 
 _ALL_TEMPLATES: tuple[tuple[str, ...], ...] = (
     *T_START_TURN.values(), T_EXIT, T_EXIT_HALL, T_ENTER, T_ENTER_TURN, T_ENTER_THEN_TURN,
     T_THROUGH, T_THROUGH_HALL, T_TURN, T_SLIGHT, T_AROUND, T_PASS, T_PASS_SIDE, T_SEE_SIDE,
-    T_TOWARD, T_DOOR_RANK, T_DOOR_SIDE, T_DOOR_AHEAD, T_PASS_DOORS, T_STOP_LM, T_STOP_AHEAD, T_STOP_SIDE,
-    T_STOP_ROOM, T_STOP_THERE, T_DONE, T_FACING, T_START_IN, T_START_FACING, T_WHERE_LM, CONNECT, RXR_OPEN,
+    T_TOWARD, T_DOOR_RANK, T_DOOR_SIDE, T_DOOR_AHEAD, T_PASS_DOORS, T_STOP_LM, T_STOP_AHEAD,
+    T_STOP_SIDE, T_STOP_ROOM, T_STOP_THERE, T_DONE, T_FACING, T_START_IN, T_START_FACING,
+    CONNECT, RXR_OPEN,
 )
 
 
@@ -871,27 +873,21 @@ def render_rxr(facts: PathFacts, w: _Writer) -> str:
             else:
                 clauses.append(w.turn(item))
         if v.exit is not None and j < len(visits) - 1:
-            before = [s for _, at, s in v.passed if at < v.exit.at]
-            sides = Counter(before)
-            if v.exit.side in ("left", "right") and v.exit.ordinal > 1:
+            passed_before = any(at < v.exit.at for _, at, _ in v.passed)
+            if v.exit.side in ("left", "right") and 1 < v.exit.ordinal <= len(ORDINALS):
                 n_same = v.exit.ordinal - 1
-                if n_same >= 2 and w.chance(0.4) and n_same <= len(COUNTS):
+                if n_same >= 2 and w.chance(0.4):
                     clauses.append(w.pick(T_PASS_DOORS).format(
                         count=COUNTS[n_same - 1], side=v.exit.side))
-                    clauses.append(w.pick(T_DOOR_RANK).format(
-                        ord=ORDINALS[n_same], side=v.exit.side))
-                elif v.exit.ordinal <= len(ORDINALS):
-                    clauses.append(w.pick(T_DOOR_RANK).format(
-                        ord=ORDINALS[v.exit.ordinal - 1], side=v.exit.side))
-                else:
-                    clauses.append(_exit_clause(w, v, True))
+                clauses.append(w.pick(T_DOOR_RANK).format(
+                    ord=ORDINALS[n_same], side=v.exit.side))
                 w.door(v.exit)
             elif j == 0 or v.type != "hallway":
                 clauses.append(_exit_clause(w, v, True))
             elif v.exit.side in ("left", "right"):
                 clauses.append(w.pick(T_DOOR_SIDE).format(side=v.exit.side))
                 w.door(v.exit)
-            elif sides and w.chance(0.5):
+            elif passed_before and w.chance(0.5):
                 clauses.append(w.pick(T_DOOR_AHEAD))
                 w.door(v.exit)
         if j == len(visits) - 1:
@@ -920,6 +916,58 @@ def generate_instruction(
 ) -> tuple[str, dict[str, Any]]:
     """Describe and render a path in one call (see :func:`describe_path`, :func:`render`)."""
     return render(describe_path(view, locs, start_yaw, style), view, style, rng)
+
+
+def verify_mentions(
+    view: HouseView, locs: np.ndarray, start_yaw: float, text: str, mentions: dict[str, Any]
+) -> list[str]:
+    """Re-check an instruction's mentions against the house; the problems found (none: []).
+
+    Every landmark exists, is named in the text by its category (and colour when the trace
+    says so), is unambiguous in its room, is visible from the location it was seen from and
+    lies on the recorded side; rooms and doors exist; turns have the recorded direction; a
+    landmark stop is one of the landmarks, in the room of the last location.
+    """
+    locs = np.asarray(locs, dtype=float)[:, :2]
+    low = text.lower()
+    problems: list[str] = []
+    for m in mentions.get("landmarks", []):
+        obj = view.objects.get(m["id"])
+        if obj is None:
+            problems.append(f"landmark {m['id']}: no such object")
+            continue
+        phrase = landmark_phrase(obj.category, obj.colour if m["colour"] else None).lower()
+        if phrase not in low:
+            problems.append(f"landmark {m['id']}: {phrase!r} not in the text")
+        ident = view.ident.get(obj.instance_id)
+        if ident is None or (ident == "colour" and not m["colour"]):
+            problems.append(f"landmark {m['id']}: ambiguous in {obj.room}")
+        if not view.visible_from(obj.instance_id, locs[m["at"]]):
+            problems.append(f"landmark {m['id']}: not visible from location {m['at']}")
+        yaw = start_yaw if m.get("ref") == "start" else None
+        side = side_of(bearing_to(locs, m["at"], view.centre(obj.instance_id), heading=yaw))
+        if side != m["side"]:
+            problems.append(f"landmark {m['id']}: side {side!r}, trace says {m['side']!r}")
+    for r in mentions.get("rooms", []):
+        if r not in view.room_index:
+            problems.append(f"room {r!r}: no such room")
+    known_doors = {d.door_id for d in view.spec.doors}
+    problems += [f"door {d}: no such door" for d in mentions.get("doors", [])
+                 if d not in known_doors]
+    for t in mentions.get("turns", []):
+        a, b = max(t["at"] - 4, 0), min(t["at"] + 4, len(locs) - 2)
+        turn = wrap_angle(heading_at(locs, b) - heading_at(locs, a))
+        if t["dir"] in ("left", "right") and (turn > 0) != (t["dir"] == "left"):
+            problems.append(f"turn at {t['at']}: heading change {math.degrees(turn):.0f}°, "
+                            f"trace says {t['dir']}")
+    stop = mentions.get("stop") or {}
+    if stop.get("kind") == "landmark":
+        if stop["id"] not in {m["id"] for m in mentions.get("landmarks", [])}:
+            problems.append(f"stop landmark {stop['id']} not among the landmarks")
+        last_room = view.room_names[int(view.rooms_at(locs[-1:])[0])]
+        if view.objects[stop["id"]].room != last_room:
+            problems.append(f"stop landmark {stop['id']} not in the goal room {last_room}")
+    return problems
 
 
 # --------------------------------------------------------------------------- tokens

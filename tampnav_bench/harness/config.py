@@ -31,9 +31,11 @@ class RunConfig:
     workers: int = 1
     rig: str = "paper"
     max_decisions: int = 50
-    """High-level decisions per episode (pointing policies; TAMP-Nav averages ~9)."""
+    """Pointing/waypoint decisions per episode (TAMP-Nav averages ~9); atomic actions do not
+    count here."""
     max_atomic_steps: int = 500
-    """Atomic-action budget per episode (VLN-CE's 500 steps); a run ends at either limit."""
+    """Atomic-action budget per episode (VLN-CE's 500 steps), counting every decision's
+    atomic-action equivalent; an episode ends at either limit."""
     step_timeout: float = 60.0
     """Wall-clock seconds a policy may take for one decision before the episode fails."""
     depth_noise_sigma: float = 0.0

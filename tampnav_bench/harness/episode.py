@@ -136,7 +136,7 @@ class EpisodeRunner:
     def _env(self, scene_id: str) -> TampNavEnv:
         if self.env is None:
             self.env = TampNavEnv(scene_id, rig=self.cfg.rig, semantic=self.needs_semantic,
-                                  max_decisions=self.cfg.max_decisions,
+                                  max_decisions=self.cfg.max_decisions + self.cfg.max_atomic_steps,
                                   render_images=self.needs_images)
         return self.env
 
@@ -195,7 +195,9 @@ class EpisodeRunner:
             error = f"policy reset raised {type(e).__name__}: {e}"
             end_reason = "policy_error"
         step = 0
-        while error is None and step < cfg.max_decisions and atomic_total < cfg.max_atomic_steps:
+        high_level = 0  # pointing/waypoint/invalid decisions; atomic ones count as atomic steps
+        while (error is None and high_level < cfg.max_decisions
+               and atomic_total < cfg.max_atomic_steps):
             pobs = self._policy_obs(step, obs, info, env, to_odom, last_outcome)
             t0 = time.perf_counter()
             try:
@@ -244,6 +246,7 @@ class EpisodeRunner:
                 for p in outcome["trajectory"][1:]:
                     trajectory.append([float(c) for c in p])
             kind = rec.get("kind", "invalid")
+            high_level += kind != "atomic"
             atomic_total += atomic_equivalent(outcome, kind)
             decisions.append(rec)
             if self.observer is not None:
@@ -256,6 +259,8 @@ class EpisodeRunner:
                 break
         if error is None and not stop_called and atomic_total >= cfg.max_atomic_steps:
             end_reason = "max_atomic_steps"
+        elif error is None and not stop_called and high_level >= cfg.max_decisions:
+            end_reason = "max_decisions"
         record = self._score(job, env, field, d0, trajectory, decisions, stop_called, end_reason,
                              error, atomic_total, collisions, time.perf_counter() - t_start)
         if self.observer is not None:

@@ -48,6 +48,9 @@ class ControllerConfig:
     """Planned paths are pushed this far beyond the agent radius from obstacles where the
     free space allows: a taut path grazes corners, and any tracking error then becomes a
     contact."""
+    plan_margin: float = 3.0
+    """The planner first searches the box around start and target grown by this many metres
+    (a local planner, as on a robot), and the whole map only when that box holds no path."""
     replans: int = 3
     """Times the controller replans from where it stalled before reporting ``blocked``."""
 
@@ -178,7 +181,7 @@ class Controller:
 
     def _plan(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
         """Shortest path, then pushed away from obstacles (see ``clearance_margin``)."""
-        path = self.sim.navmap.shortest_path(start, goal)
+        path = self.sim.navmap.shortest_path(start, goal, local_margin=self.cfg.plan_margin)
         if path is None or len(path) < 2:
             return path
         return _with_clearance(self.sim.navmap, path, self.sim.agent.radius,

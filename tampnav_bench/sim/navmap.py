@@ -654,14 +654,27 @@ class NavMap:
         path = self.distance_field(b).path_from(a)
         return math.inf if path is None else _length(path)
 
-    def shortest_path(self, a_xy: Point, b_xy: Point) -> np.ndarray | None:
+    def shortest_path(
+        self, a_xy: Point, b_xy: Point, local_margin: float | None = None
+    ) -> np.ndarray | None:
         """Shortest N×2 polyline from a to b (both snapped), or None when unreachable.
 
         Every segment is clear (:meth:`segment_clear`); corners are wrapped by short chords.
+        ``local_margin`` (m) first searches only the box around a and b grown by that margin
+        (a local planner: far cheaper than a whole-house field for a short hop; the path is
+        the shortest inside the box) and falls back to the whole map when the box holds no
+        path.
         """
         a, b = self._snap_near(a_xy), self._snap_near(b_xy)
         if a is None or b is None or self.component(a) != self.component(b):
             return None
+        if local_margin is not None:
+            if self.segment_clear(a, b):
+                return np.array([a, b])
+            lo, hi = np.minimum(a, b) - local_margin, np.maximum(a, b) + local_margin
+            path = GeodesicField(self, b, bounds=(lo, hi)).path_from(a)
+            if path is not None:
+                return path
         return self.distance_field(b).path_from(a)
 
     def _pull_taut(self, pts: list[np.ndarray]) -> np.ndarray:
@@ -858,9 +871,16 @@ def _resample(path: np.ndarray, step: float) -> np.ndarray:
 class GeodesicField:
     """Geodesic distances from every navigable cell to one goal (see the module doc)."""
 
-    def __init__(self, navmap: NavMap, goal: np.ndarray) -> None:
+    def __init__(
+        self,
+        navmap: NavMap,
+        goal: np.ndarray,
+        bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
         self.navmap = navmap
         self.goal = np.asarray(goal, dtype=np.float64)[:2].copy()
+        self.bounds = bounds
+        """World (lo, hi) corners the marching is confined to (None: the whole component)."""
         self.component = navmap.component(self.goal)
         cell = navmap.cell
         anchor = navmap._anchor(self.goal)
@@ -895,6 +915,12 @@ class GeodesicField:
         """Fast marching on the goal's component, cropped to its bounding box."""
         nm, cell = self.navmap, self.navmap.cell
         mask = nm.components == self.component
+        if self.bounds is not None:
+            (ix0, iy0), (ix1, iy1) = (np.floor((np.asarray(b) - nm.origin) / cell).astype(int)
+                                      for b in self.bounds)
+            box = np.zeros_like(mask)
+            box[max(iy0, 0) : max(iy1 + 2, 0), max(ix0, 0) : max(ix1 + 2, 0)] = True
+            mask &= box
         ys, xs = np.nonzero(mask)
         y0, y1 = max(ys.min() - 1, 0), min(ys.max() + 2, nm.shape[0])
         x0, x1 = max(xs.min() - 1, 0), min(xs.max() + 2, nm.shape[1])
@@ -955,6 +981,8 @@ class GeodesicField:
         if nm.segment_clear(p, self.goal):
             return np.array([p, self.goal])
         start = nm._anchor(p) or nm.world_to_cell(p)
+        if not math.isfinite(float(self.values[start])):
+            return None  # outside the field's bounds (local search) or not connected
         cells = self._descent(start)
         if cells[-1] != self.anchor:  # the field's minimum may be a centre the goal cannot see
             cells.append(self.anchor)

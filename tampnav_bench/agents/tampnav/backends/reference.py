@@ -24,8 +24,10 @@ Rules, per decision:
    without typical objects (a hallway) counts as entered after ``blind_room_steps`` moves;
    after ``max_steps`` decisions it stops.
 4. **Reason** (templated, honest text: what it sees, the sub-goal, why) when the step's
-   rule requires it, or, with the model's choice (``auto``), when its sub-goal changes, at a
-   junction (two or more open directions other than back), when lost, or when stopping.
+   rule requires it, or, with the model's choice (``auto``), when its sub-goal changes
+   (unless it passed a landmark with the next one already in sight), at a junction (two or
+   more open directions other than back, 2 m from where it last reasoned), when lost, or
+   when stopping.
 5. **Answer** in the strict JSON schema; the policy parses it like any model's answer.
 """
 
@@ -318,7 +320,10 @@ class ReferenceBackend:
         self.last_target = None if action is None else np.asarray(action[3], dtype=float)
         new_place = self.last_anchor is None or math.hypot(
             *(p.position - self.last_anchor)) >= s.junction_spacing
-        trigger = (bool(events) or stop or self.unseen == 2
+        # A sub-goal change matters unless it is a landmark passed with the next one in sight.
+        changed = any(not e.startswith("reached") for e in events) or (
+            bool(events) and target_det is None)
+        trigger = (changed or stop or self.unseen == 2
                    or (junction and target_det is None and new_place))
         think_now = {"required": True, "forbidden": False}.get(request.think_policy, trigger)
         if think_now:
