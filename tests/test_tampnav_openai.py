@@ -11,6 +11,8 @@ import pytest
 from PIL import Image
 
 from tampnav_bench.agents.tampnav.backends import BackendUnavailable
+from tampnav_bench.agents.tampnav.devserver import answer
+from tampnav_bench.agents.tampnav.parsing import FormatError, parse_decision
 from tampnav_bench.agents.tampnav.policy import TampNavPolicy
 from tampnav_bench.envs.actions import PointAction, StopAction
 from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation
@@ -255,3 +257,22 @@ def test_base_url_from_environment_and_config_without_secrets(server, monkeypatc
     assert cfg["base_url"] == "http://127.0.0.1:1/v1"
     with pytest.raises(ValueError, match="model"):
         TampNavPolicy(backend="openai")
+
+
+def test_config_refuses_a_key_as_policy_argument():
+    with pytest.raises(ValueError, match="OPENAI_API_KEY"):
+        TampNavPolicy(backend="openai", model="fake", backend_options={"api_key": KEY})
+
+
+def test_devserver_script():
+    def body(step):
+        return {"messages": [{"role": "user", "content": [
+            {"type": "text", "text": f"Current observation <sti t={step} x=0.00 y=0.00 yaw=0>, "
+                                     "views: front, left, back, right:"}]}]}
+
+    first = parse_decision(answer(body(0), garbage_every=4, stop_at=6), NAMES, 280, 280)
+    assert first.action == "point" and first.think
+    with pytest.raises(FormatError):
+        parse_decision(answer(body(3), garbage_every=4, stop_at=6), NAMES, 280, 280)
+    last = parse_decision(answer(body(6), garbage_every=4, stop_at=6), NAMES, 280, 280)
+    assert last.action == "stop"

@@ -237,8 +237,17 @@ class TampNavEnv(gym.Env):
         return self.sim.observe_poses(semantic=self._semantic)
 
     def _geodesic_to_goal(self) -> float:
+        """Field distance to the goal: exact in line of sight, ≤ ~3 % high behind corners.
+
+        Cheap enough for every step's reward and info; the harness scores with exact values.
+        """
         x, y, _ = self.sim.pose()
-        return float(self.sim.navmap.geodesic(np.array([x, y]), np.array(self._task.goal[:2])))
+        nav = self.sim.navmap
+        try:
+            field = nav.distance_field(np.array(self._task.goal[:2]))
+        except ValueError:
+            return math.inf
+        return float(field.value(np.array([x, y])))
 
     def _obs_dict(self) -> dict[str, np.ndarray]:
         o = self._obs

@@ -275,7 +275,11 @@ class EpisodeRunner:
         priv = None
         if self.privileged:
             nav = env.sim.navmap
-            path = nav.shortest_path(np.array([x, y]), np.array(task.goal[:2]))
+            try:
+                path = nav.distance_field(np.array(task.goal[:2])).path_from(
+                    np.array([x, y]), tighten=False)
+            except ValueError:
+                path = None
             pts = np.zeros((0, 3)) if path is None else np.column_stack(
                 [path, np.zeros(len(path))])
             hom = np.column_stack([pts, np.ones(len(pts))])

@@ -972,8 +972,12 @@ class GeodesicField:
         c = nm._anchor(p)
         return float(self.values[c] + np.linalg.norm(p - nm.cell_to_world(*c))) if c else math.inf
 
-    def path_from(self, xy: Point) -> np.ndarray | None:
-        """Shortest N×2 polyline from ``xy`` (snapped) to the goal, or None if unreachable."""
+    def path_from(self, xy: Point, *, tighten: bool = True) -> np.ndarray | None:
+        """Shortest N×2 polyline from ``xy`` (snapped) to the goal, or None if unreachable.
+
+        ``tighten=False`` skips the continuous corner tightening (a few cm longer per corner,
+        several times cheaper), for callers that only need the route.
+        """
         nm = self.navmap
         p = nm._snap_near(xy)
         if p is None or nm.component(p) != self.component:
@@ -987,7 +991,8 @@ class GeodesicField:
         if cells[-1] != self.anchor:  # the field's minimum may be a centre the goal cannot see
             cells.append(self.anchor)
         pts = [p] + [nm.cell_to_world(iy, ix) for iy, ix in cells] + [self.goal]
-        return nm._tighten(nm._pull_taut(pts))
+        taut = nm._pull_taut(pts)
+        return nm._tighten(taut) if tighten else taut
 
     def _descent(self, start: tuple[int, int]) -> list[tuple[int, int]]:
         """Cells of steepest descent of the field from ``start`` to its minimum.

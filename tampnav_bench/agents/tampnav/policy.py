@@ -10,7 +10,8 @@ Failures, all recorded in ``PolicyOutput.extra`` (``format_ok``, ``format_error`
 
 * a **format failure** (the paper's r_fmt = 0: invalid JSON, missing or unexpected fields,
   wrong types, pixel outside the image, unknown view) is retried ``format_retries`` times
-  (default once) with the error shown to the model; if it persists the **fallback** is a
+  (default once) with the bad answer and the error appended to the prompt (the only time a
+  prompt may exceed the token budget); if it persists the **fallback** is a
   short step forward: point at the front view's centre column, about 1.5 m ahead on the
   floor (the first row at or below 90 % of the height with valid depth). Not STOP, because
   STOP is irreversible and scored — one garbled answer would end the episode wherever the
@@ -100,6 +101,9 @@ class TampNavConfig:
             raise ValueError("need max_consecutive_failures >= 1, working_frames >= 0")
         if self.backend != "openai" and (self.model is not None or self.base_url is not None):
             raise ValueError(f"model/base_url are for backend 'openai', not {self.backend!r}")
+        if "api_key" in self.backend_options:
+            raise ValueError("pass the API key as $OPENAI_API_KEY, not as a policy argument "
+                             "(policy arguments are written to config.json)")
         if self.memory_views is not None:
             object.__setattr__(self, "memory_views", tuple(self.memory_views))
         object.__setattr__(self, "backend_options", dict(self.backend_options))

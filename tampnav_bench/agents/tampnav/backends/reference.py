@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -110,8 +110,6 @@ class ReferenceBackend:
 
     def describe(self) -> dict[str, Any]:
         """Settings for config.json."""
-        from dataclasses import asdict
-
         return {"name": self.name, **asdict(self.settings)}
 
     def reset(self, episode: EpisodeInfo, seed: int) -> None:
