@@ -33,7 +33,7 @@ def test_sigmas_and_folders():
 
 def test_noise_table_on_synthetic_runs(tmp_path):
     runs = load_runs(_sweep(tmp_path))
-    assert [r.label for r in runs] == ["oracle σ=0", "oracle σ=0.1", "oracle σ=0.2"]
+    assert [r.label for r in runs] == ["oracle", "oracle σ=0.1", "oracle σ=0.2"]
     t = noise_table(runs, n_resamples=2000)
     rows = {r["sigma"]: r for r in t["rows"]}
     assert t["n_episodes"] == 40

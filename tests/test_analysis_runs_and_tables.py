@@ -50,15 +50,23 @@ def test_labels_and_groups(tmp_path):
                             depth_noise_sigma=0.1))
     runs = load_runs([a, b, c, d, e])
     assert auto_labels(runs[:2]) == ["oracle", "random"]
-    assert [r.label for r in runs][2:] == ["tampnav σ=0 reasoning=auto",
-                                           "tampnav σ=0 reasoning=dense",
+    assert [r.label for r in runs][2:] == ["tampnav reasoning=auto",
+                                           "tampnav reasoning=dense",
                                            "tampnav σ=0.1 reasoning=auto"]
     assert auto_labels(runs[2:4]) == ["tampnav reasoning=auto", "tampnav reasoning=dense"]
     groups = groups_differing_only_in(runs, "policy_kwargs.reasoning")
     assert [[r.path.name for r in g] for g in groups] == [["c", "d"]]
     groups = groups_differing_only_in(runs, "depth_noise_sigma")
     assert [[r.path.name for r in g] for g in groups] == [["c", "e"]]
-    assert load_runs([a, a])[0].label.endswith("(a)")
+    x = write_run(tmp_path / "x" / "a", [make_record("1")], RunConfig(policy="oracle"))
+    y = write_run(tmp_path / "y" / "a", [make_record("1")], RunConfig(policy="oracle"))
+    assert [r.label for r in load_runs([x, y])] == ["x/a", "y/a"]
+    labels = [r.label for r in load_runs([a, b, x])]
+    assert labels[1:] == ["random", "oracle [x/a]"]
+    assert labels[0] == f"oracle [{tmp_path.name}/a]"  # "a" alone is not unique
+    from tampnav_bench.analysis.runs import duplicates
+
+    assert duplicates(load_runs([a, b, x, y])) == {2: 0, 3: 0}
 
 
 def test_main_table_puts_r2r_and_rxr_side_by_side(tmp_path):

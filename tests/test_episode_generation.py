@@ -1,5 +1,6 @@
 """Episode generation (determinism, expert actions) and the committed procedural benchmarks."""
 
+import gzip
 import hashlib
 import json
 import math
@@ -96,6 +97,12 @@ def bench(request):
     return get_benchmark(request.param)
 
 
+def _raw(bench, split):
+    """The split's episode records as plain JSON (fast; loading is tested on val_unseen)."""
+    path = bench.path / bench.manifest["splits"][split]["file"]
+    return json.loads(gzip.decompress(path.read_bytes()))["episodes"]
+
+
 def test_manifest_and_hashes(bench):
     m = bench.manifest
     assert m["benchmark_id"] == bench.path.name
@@ -117,7 +124,8 @@ def test_unseen_houses_disjoint_from_train(bench):
     assert set(bench.houses("val_seen")) <= train and len(bench.houses("val_seen")) == 53
     for split in ("val_unseen", "test"):
         assert not train & set(bench.houses(split))
-        assert {e.scene_id for e in bench.episodes(split)} == set(bench.houses(split))
+        assert {e["scene_id"] for e in _raw(bench, split)} == set(bench.houses(split))
+    assert {e["scene_id"] for e in _raw(bench, "train")} == train
     assert len(bench.houses("train")) == 61 and len(bench.houses("val_unseen")) == 11
 
 
@@ -171,7 +179,8 @@ def test_long_horizon_bins_populated_on_val_unseen(val_unseen):
 
 def test_val_seen_episodes_disjoint_from_train(bench):
     def pairs(split):
-        return {(e.scene_id, e.start_position, e.goals[0].position) for e in bench.episodes(split)}
+        return {(e["scene_id"], *e["start_position"], *e["goals"][0]["position"])
+                for e in _raw(bench, split)}
 
     assert not pairs("train") & pairs("val_seen")
 

@@ -16,6 +16,8 @@ Modules, each usable on its own and through the command line:
   (``tampnav-bench report``).
 * :mod:`~tampnav_bench.analysis.recording`: per-episode rerun recordings (``run --record``) and
   :mod:`~tampnav_bench.analysis.replay` (``tampnav-bench replay``).
+* :mod:`~tampnav_bench.analysis.plots` (shared matplotlib helpers) and
+  :mod:`~tampnav_bench.analysis.synthetic` (hand-made run folders and benchmarks for tests).
 
 Nothing here is imported by the harness unless asked for. Optional dependencies are imported
 lazily: pandas/pyarrow (Parquet tables) and rerun-sdk (recordings) come with the ``analysis``

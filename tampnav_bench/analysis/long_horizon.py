@@ -123,7 +123,7 @@ def format_markdown(table: dict[str, Any]) -> str:
 
 def plot(table: dict[str, Any], path, caption: str | None = None):
     """Bars: episodes per bin; curves: SR of each run per bin (bins with an episode)."""
-    from tampnav_bench.analysis.plots import RUN_COLOURS, figure, save
+    from tampnav_bench.analysis.plots import figure, run_colour, save
 
     bins = table["bins"]
     used = [i for i, b in enumerate(bins) if b["count"] or any(b["n"].values())]
@@ -131,7 +131,7 @@ def plot(table: dict[str, Any], path, caption: str | None = None):
     labels = [b["bin"] for b in bins]
     x = np.arange(len(bins))
     counts = np.array([b["count"] for b in bins])
-    fig, ax = figure(size=(10.0, 4.0 + 0.18 * ((len(table["totals"]) + 2) // 3)))
+    fig, ax = figure(size=(13.0, max(4.2, 1.6 + 0.2 * len(table["totals"]))))
     ax.bar(x, counts, color="#d9d9d9", edgecolor="#999", width=0.8, label="episodes", zorder=1)
     for xi, c in zip(x, counts):
         if c:
@@ -151,14 +151,14 @@ def plot(table: dict[str, Any], path, caption: str | None = None):
         # Offset each run a little along x so that equal SRs stay visible.
         dx = (i / max(len(runs) - 1, 1) - 0.5) * spread
         ax2.plot(x[ok] + dx, sr[ok], "-", marker=markers[i % len(markers)],
-                 color=RUN_COLOURS[i % len(RUN_COLOURS)], lw=1.5, ms=4.5, alpha=0.9,
+                 color=run_colour(i), lw=1.5, ms=4.5, alpha=0.9,
                  label=f"{r} (SR {table['totals'][i]['SR']:.1f}%)", zorder=3)
     ax2.set_ylabel("SR (%)")
     ax2.set_ylim(-3, 103)
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax2.legend(h2 + h1, l2 + l1, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.36),
-               ncol=min(3, len(h1) + len(h2)), frameon=False)
+    ax2.legend(h2 + h1, l2 + l1, fontsize=7, loc="upper left", bbox_to_anchor=(1.07, 1.0),
+               frameon=False)
     ax.set_title(f"Long-horizon episodes (reference > {table['min_length_m']} m): count and SR "
                  f"by length", fontsize=10)
     return save(fig, path, caption)

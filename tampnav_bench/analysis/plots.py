@@ -10,6 +10,16 @@ RUN_COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
                "#F0E442")
 
 
+def run_colour(i: int) -> str:
+    """Colour of run ``i``: the palette, then matplotlib's tab20 for runs past it."""
+    if i < len(RUN_COLOURS):
+        return RUN_COLOURS[i]
+    from matplotlib import colormaps
+    from matplotlib.colors import to_hex
+
+    return to_hex(colormaps["tab20"]((i - len(RUN_COLOURS)) % 20))
+
+
 def pyplot():
     """``matplotlib.pyplot`` on the Agg backend (no display needed)."""
     import matplotlib

@@ -193,10 +193,11 @@ def top_houses(runs: Sequence[Run], k: int = 3) -> list[str]:
 def plot_heatmaps(runs: Sequence[Run], path, *, houses: Sequence[str] | None = None,
                   max_houses: int = 3, bandwidth: float | str = DEFAULT_BANDWIDTH,
                   caption: str | None = None):
-    """One row per house, one column per run: KDE of reasoning positions over the map.
+    """KDE of reasoning positions over the map: one panel per (house, run).
 
-    The colour scale is shared within a row (same house), so two runs compare directly;
-    densities below 3 % of the row's maximum are left transparent.
+    Runs sit side by side for each house (one row per house) or, for wide houses (more than
+    1.8 times as wide as deep), one above the other. The colour scale is shared by the panels
+    of a house, so runs compare directly; densities below 3 % of its maximum are transparent.
     """
     from matplotlib.colors import LinearSegmentedColormap
 
@@ -209,58 +210,63 @@ def plot_heatmaps(runs: Sequence[Run], path, *, houses: Sequence[str] | None = N
     pts_by_run = [decision_points(r) for r in runs]
     scenes = [get_scene(h) for h in houses]
     n = len(runs)
-    col_w = min(6.5, 14.0 / n)
 
-    def aspect(scene) -> float:
+    def aspect(scene) -> float:  # depth / width
         (bx0, by0), (bx1, by1) = scene.spec.bounds
-        return float(np.clip((by1 - by0 + 0.6) / (bx1 - bx0 + 0.6), 0.2, 1.5))
+        return float(np.clip((by1 - by0 + 0.6) / (bx1 - bx0 + 0.6), 0.15, 1.5))
 
-    heights = [col_w * aspect(s) + 0.55 for s in scenes]
-    fig, axes = figure(len(houses), n + 1, squeeze=False, layout="constrained",
-                       size=(col_w * n + 0.9, sum(heights) + 0.5),
-                       gridspec_kw={"height_ratios": heights, "width_ratios": [1] * n + [0.025]})
+    width = 13.0 if n > 1 else 8.0
+    stacked = [n > 1 and aspect(sc) < 1 / 1.8 for sc in scenes]
+    heights = [n * (width * aspect(sc) * 0.9 + 0.6) if st else
+               (width - 1.0) / n * aspect(sc) + 0.7 for sc, st in zip(scenes, stacked)]
+    fig, _ = figure(size=(width, sum(heights) + 0.45), layout="constrained")
+    fig.delaxes(fig.axes[0])
+    subs = fig.subfigures(len(houses), 1, squeeze=False,
+                          height_ratios=heights)[:, 0] if len(houses) > 1 else [fig]
+    cells = []
+    for sub, st in zip(subs, stacked):
+        ax = sub.subplots(n if st else 1, 1 if st else n, squeeze=False)
+        cells.append(list(ax.ravel()))
     cmap = LinearSegmentedColormap.from_list(
         "heat", [(1.0, 0.95, 0.5, 0.0), (1.0, 0.85, 0.3, 0.4), (1.0, 0.6, 0.1, 0.65),
                  (0.9, 0.25, 0.0, 0.85), (0.45, 0.0, 0.05, 0.95)])
     cmap = cmap.with_extremes(bad=(0, 0, 0, 0), under=(0, 0, 0, 0))
-    for row, (scene_id, scene) in enumerate(zip(houses, scenes)):
+    ext = None
+    for h, (scene_id, scene) in enumerate(zip(houses, scenes)):
         topo = house_topology(scene_id)
         gx, gy, mask = _house_grid(topo)
+        ext = (gx[0] - GRID_STEP / 2, gx[-1] + GRID_STEP / 2, gy[0] - GRID_STEP / 2,
+               gy[-1] + GRID_STEP / 2)
         dens = []
         for pts in pts_by_run:
             xy = np.array([[p.x, p.y] for p in pts if p.reasoned and p.scene_id == scene_id])
             d = kde_on_grid(xy, gx, gy, bandwidth=bandwidth) if len(xy) else np.zeros(mask.shape)
-            dens.append((np.where(mask, d, np.nan), xy))
+            dens.append((np.where(mask, d, np.nan), xy.reshape(-1, 2)))
         vmax = max([np.nanmax(d) for d, _ in dens if np.isfinite(d).any()] + [1e-9])
         im = None
-        for col, (run, (d, xy)) in enumerate(zip(runs, dens)):
-            ax = axes[row, col]
+        for k, (run, (d, xy)) in enumerate(zip(runs, dens)):
+            ax = cells[h][k]
             draw_basemap(ax, scene)
-            ext = (gx[0] - GRID_STEP / 2, gx[-1] + GRID_STEP / 2, gy[0] - GRID_STEP / 2,
-                   gy[-1] + GRID_STEP / 2)
             im = ax.imshow(d, origin="lower", extent=ext, cmap=cmap, vmin=0.03 * vmax,
                            vmax=vmax, zorder=4, interpolation="bilinear")
-            im.set_clim(0.03 * vmax, vmax)
-            others = np.array([[p.x, p.y] for p in pts_by_run[col]
-                               if not p.reasoned and p.scene_id == scene_id])
-            if len(others):
-                ax.plot(others[:, 0], others[:, 1], ".", color="#2c7fb8", ms=2.5, alpha=0.7,
-                        zorder=5, label="decision, no reasoning")
-            if len(xy):
-                ax.plot(xy[:, 0], xy[:, 1], "o", mfc="none", mec="k", ms=3, mew=0.5,
-                        zorder=6, label="reasoning step")
-            n_dec = sum(p.scene_id == scene_id for p in pts_by_run[col])
-            ax.set_title(f"{run.label} · {scene_id}\n{len(xy)} of {n_dec} decisions "
-                         f"reasoned", fontsize=8)
+            others = np.array([[p.x, p.y] for p in pts_by_run[k]
+                               if not p.reasoned and p.scene_id == scene_id]).reshape(-1, 2)
+            ax.plot(others[:, 0], others[:, 1], ".", color="#2c7fb8", ms=2.5, alpha=0.7,
+                    zorder=5, label="decision, no reasoning")
+            ax.plot(xy[:, 0], xy[:, 1], "o", mfc="none", mec="k", ms=3, mew=0.5, zorder=6,
+                    label="reasoning step")
+            n_dec = sum(p.scene_id == scene_id for p in pts_by_run[k])
+            ax.set_title(f"{run.label}\n{scene_id}: {len(xy)} of {n_dec} decisions reasoned",
+                         fontsize=8)
             ax.tick_params(labelsize=6)
-            if row == len(houses) - 1:
-                ax.set_xlabel("x (m)", fontsize=7)
-            if col == 0:
-                ax.set_ylabel("y (m)", fontsize=7)
-        if row == 0:
-            axes[0, n - 1].legend(loc="lower right", fontsize=6, framealpha=0.85,
-                                  markerscale=1.5)
-        cb = fig.colorbar(im, cax=axes[row, n])
+            ax.set_xlabel("x (m)", fontsize=7)
+            ax.set_ylabel("y (m)", fontsize=7)
+        if h == 0:
+            cells[0][-1].legend(loc="lower right", fontsize=6, framealpha=0.85,
+                                markerscale=1.5)
+        owner = subs[h]
+        cb = owner.colorbar(im, ax=cells[h], shrink=0.9, pad=0.01,
+                            aspect=30 if stacked[h] else 20)
         cb.set_label("reasoning density (1/m²)", fontsize=7)
         cb.ax.tick_params(labelsize=6)
     return save(fig, path, caption)
@@ -291,9 +297,10 @@ def plot_aggregate(runs: Sequence[Run], path, *, bandwidth: float = 0.04,
     """KDE over all houses in per-house normalised coordinates, each house weighted equally."""
     from tampnav_bench.analysis.plots import figure, save
 
-    fig, axes = figure(1, len(runs) + 1, squeeze=False, layout="constrained",
-                       size=(3.4 * len(runs) + 0.8, 3.9),
-                       gridspec_kw={"width_ratios": [1] * len(runs) + [0.05]})
+    ncol = min(len(runs), 4)
+    nrow = -(-len(runs) // ncol)
+    fig, axes = figure(nrow, ncol, squeeze=False, layout="constrained",
+                       size=(3.3 * ncol + 1.0, 3.5 * nrow + 0.3))
     g = np.linspace(0, 1, 101)
     dens = []
     for run in runs:
@@ -301,13 +308,17 @@ def plot_aggregate(runs: Sequence[Run], path, *, bandwidth: float = 0.04,
         dens.append((kde_on_grid(pts, g, g, bandwidth=bandwidth, weights=w) if len(pts)
                      else np.zeros((101, 101)), n_h, len(pts)))
     vmax = max([d.max() for d, _, _ in dens] + [1e-9])
-    for ax, run, (d, n_h, n) in zip(axes[0], runs, dens):
+    im = None
+    flat = list(axes.ravel())
+    for ax, run, (d, n_h, n) in zip(flat, runs, dens):
         im = ax.imshow(d, origin="lower", extent=(0, 1, 0, 1), cmap="magma", vmin=0, vmax=vmax)
-        ax.set_title(f"{run.label}\n{n} reasoning steps, {n_h} houses", fontsize=8)
+        ax.set_title(f"{run.label}\n{n} reasoning steps, {n_h} house(s)", fontsize=8)
         ax.set_xlabel("x / house width", fontsize=7)
         ax.set_ylabel("y / house depth", fontsize=7)
         ax.tick_params(labelsize=6)
-    cb = fig.colorbar(im, cax=axes[0, -1])
+    for ax in flat[len(runs):]:
+        ax.axis("off")
+    cb = fig.colorbar(im, ax=flat, shrink=0.9)
     cb.set_label("density (houses weighted equally)", fontsize=7)
     cb.ax.tick_params(labelsize=6)
     return save(fig, path, caption)
@@ -316,10 +327,11 @@ def plot_aggregate(runs: Sequence[Run], path, *, bandwidth: float = 0.04,
 def plot_shares(shares_by_run: dict[str, dict[str, dict[str, float]]], path,
                 caption: str | None = None):
     """Bars: share of reasoning steps per class for each run; ticks: share of decisions."""
-    from tampnav_bench.analysis.plots import RUN_COLOURS, figure, save
+    from tampnav_bench.analysis.plots import figure, run_colour, save
 
     labels = list(shares_by_run)
-    fig, ax = figure(size=(max(6.0, 1.3 * len(CLASSES) * max(1, len(labels)) / 2 + 3), 3.6))
+    fig, ax = figure(size=(float(np.clip(3 + 0.32 * len(CLASSES) * len(labels), 6.5, 13.0)),
+                           3.8))
     width = 0.8 / max(len(labels), 1)
     x = np.arange(len(CLASSES))
     for i, lab in enumerate(labels):
@@ -329,7 +341,7 @@ def plot_shares(shares_by_run: dict[str, dict[str, dict[str, float]]], path,
         d = [100 * (s[c]["decision_share"] if not math.isnan(s[c]["decision_share"]) else 0)
              for c in CLASSES]
         pos = x - 0.4 + width * (i + 0.5)
-        bars = ax.bar(pos, r, width * 0.9, color=RUN_COLOURS[i % len(RUN_COLOURS)], label=lab)
+        bars = ax.bar(pos, r, width * 0.9, color=run_colour(i), label=lab)
         ax.plot(pos, d, "_", color="k", ms=14, mew=1.5,
                 label="share of all decisions" if i == 0 else None)
         for b, v in zip(bars, r):

@@ -26,7 +26,13 @@ from pathlib import Path
 from typing import Any
 
 from tampnav_bench.analysis._extras import require
-from tampnav_bench.analysis.runs import Run, groups_differing_only_in, load_runs
+from tampnav_bench.analysis.runs import (
+    Run,
+    duplicates,
+    field_value,
+    groups_differing_only_in,
+    load_runs,
+)
 
 #: Runs drawn side by side in the reasoning heatmaps.
 MAX_HEATMAP_RUNS = 4
@@ -53,6 +59,7 @@ class _Report:
         self.n_fig = 0
         self.files: list[Path] = []
         self.skipped: list[str] = []
+        self.notes: list[str] = []
 
     def add(self, *lines: str) -> None:
         self.lines.extend(lines)
@@ -119,6 +126,19 @@ def _episode_rows(runs: Sequence[Run]) -> list[dict[str, Any]]:
     return rows
 
 
+def _one_per_value(rep: _Report, group: Sequence[Run], key, what: str) -> list[Run]:
+    """The first run of each value of ``key`` (identical configs: the others are noted)."""
+    seen: dict[Any, Run] = {}
+    for r in group:
+        v = key(r)
+        if v in seen:
+            rep.notes.append(f"`{r.path}` has the same config as `{seen[v].path}` ({what} "
+                             f"{v}); the comparison uses the first.")
+        else:
+            seen[v] = r
+    return list(seen.values())
+
+
 def _runs_section(rep: _Report, runs: Sequence[Run]) -> None:
     rep.add("## Runs", "", "| run | folder | benchmark / split (style) | policy | episodes | "
             "failed | command |", "|---|---|---|---|---|---|---|")
@@ -151,8 +171,9 @@ def _main_section(rep: _Report, runs: Sequence[Run]) -> None:
 def _depth_noise_section(rep: _Report, runs: Sequence[Run], n_resamples: int, seed: int) -> None:
     from tampnav_bench.analysis import depth_noise
 
-    groups = [g for g in groups_differing_only_in(runs, "depth_noise_sigma")
-              if any(depth_noise.run_sigma(r) == 0 for r in g)]
+    groups = [_one_per_value(rep, g, depth_noise.run_sigma, "σ")
+              for g in groups_differing_only_in(runs, "depth_noise_sigma")]
+    groups = [g for g in groups if any(depth_noise.run_sigma(r) == 0 for r in g)]
     if not groups:
         rep.skipped.append("Depth noise: needs runs that differ only in depth_noise_sigma, one "
                            "of them σ = 0 (`tampnav-bench depth-noise`).")
@@ -184,8 +205,9 @@ def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
             "`reasoned = true`, at the decision-time pose). Location classes: doorway (≤ 0.6 m "
             "from a door opening) > junction (skeleton branch point touching a corridor) > "
             "corridor (hallway rooms and long narrow floor-plan space) > room; near-target "
-            "(≤ 3 m from the episode goal) overrides all. *Lift* = share of reasoning steps / "
-            "share of all decisions in the class (> 1: reasoning concentrates there).", "")
+            "(geodesic distance < 3 m to the episode goal) overrides all. *Lift* = share of "
+            "reasoning steps / share of all decisions in the class (> 1: reasoning "
+            "concentrates there).", "")
     shares = {}
     rows = []
     for r in rr:
@@ -209,7 +231,8 @@ def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
                                                            bandwidth=bandwidth, caption=c))
     rep.figure("reasoning_aggregate", "Reasoning positions over all houses in per-house "
                "normalised coordinates (x / width, y / depth of the house), each house "
-               "weighted equally", rr, lambda p, c: reasoning.plot_aggregate(rr, p, caption=c))
+               f"weighted equally{more}", shown,
+               lambda p, c: reasoning.plot_aggregate(shown, p, caption=c))
     from tampnav_bench.scenes.scene import get_scene
 
     scene = get_scene(houses[0])
@@ -243,7 +266,8 @@ def _intervention_section(rep: _Report, runs: Sequence[Run], n_resamples: int,
                           seed: int) -> None:
     from tampnav_bench.analysis import intervention
 
-    groups = groups_differing_only_in(runs, intervention.STRATEGY_KEY)
+    groups = [_one_per_value(rep, g, intervention.strategy, "reasoning strategy")
+              for g in groups_differing_only_in(runs, intervention.STRATEGY_KEY)]
     if not groups:
         rep.skipped.append("Intervention: needs runs of one policy that differ only in "
                            "--reasoning (auto, dense, fixed, never).")
@@ -281,10 +305,24 @@ def build_report(paths: Sequence[str | Path], out: str | Path, *,
     if runs:
         _runs_section(rep, runs)
         _main_section(rep, runs)
-        _depth_noise_section(rep, runs, n_resamples, seed)
-        _reasoning_section(rep, runs, max_houses, bandwidth)
-        _long_horizon_section(rep, runs, n_resamples, seed)
-        _intervention_section(rep, runs, n_resamples, seed)
+        # The analyses use each distinct run once (a sweep's σ = 0 folder often repeats a run).
+        dup = duplicates(runs)
+        for i, j in dup.items():
+            rep.notes.append(f"`{runs[i].path}` repeats `{runs[j].path}` (same config and "
+                             f"episodes): only the main table shows it.")
+        distinct = [r for i, r in enumerate(runs) if i not in dup]
+        # Noisy-depth runs belong to the depth-noise section; the other analyses use the
+        # runs without depth noise (all runs when every one has some).
+        clean = [r for r in distinct if not field_value(r, "depth_noise_sigma", 0.0)] or distinct
+        if len(clean) < len(distinct):
+            rep.notes.append(f"{len(distinct) - len(clean)} run(s) with depth noise σ > 0 "
+                             f"appear only in the main table and the depth-noise section.")
+        _depth_noise_section(rep, distinct, n_resamples, seed)
+        _reasoning_section(rep, clean, max_houses, bandwidth)
+        _long_horizon_section(rep, clean, n_resamples, seed)
+        _intervention_section(rep, clean, n_resamples, seed)
+    if rep.notes:
+        rep.add("## Notes", "", *(f"- {n}" for n in dict.fromkeys(rep.notes)), "")
     if rep.skipped:
         rep.add("## Not in this report", "", *(f"- {s}" for s in rep.skipped), "")
     md = rep.out / "report.md"

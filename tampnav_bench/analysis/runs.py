@@ -219,7 +219,8 @@ def auto_labels(runs: Sequence[Run]) -> list[str]:
     if diff and "policy" not in diff:
         diff = ["policy", *diff]  # always say which policy
     labels = []
-    for r in runs:
+    suffix = _unique_suffixes([r.path for r in runs])
+    for r, suf in zip(runs, suffix):
         f = result_fields(r)
         parts = []
         for k in diff:
@@ -227,14 +228,43 @@ def auto_labels(runs: Sequence[Run]) -> list[str]:
                 parts.append(str(f.get(k)))
             elif k.startswith("policy_kwargs.") and k not in f:
                 continue  # this policy has no such argument: say nothing
+            elif k == "depth_noise_sigma" and not f.get(k):
+                continue  # no depth noise: the default, not worth a word
             else:
                 name = SHORT_NAMES.get(k, k.removeprefix("policy_kwargs."))
                 parts.append(f"{name}={_fmt_value(f.get(k, '–'))}")
-        labels.append(" ".join(parts) if parts else r.path.name)
+        labels.append(" ".join(parts) if parts else suf)
     counts: dict[str, int] = {}
     for lab in labels:
         counts[lab] = counts.get(lab, 0) + 1
-    return [f"{lab} ({r.path.name})" if counts[lab] > 1 else lab for lab, r in zip(labels, runs)]
+    return [f"{lab} [{suf}]" if counts[lab] > 1 else lab
+            for lab, r, suf in zip(labels, runs, suffix)]
+
+
+def _unique_suffixes(paths: Sequence[Path]) -> list[str]:
+    """The shortest trailing parts of each path that tell the paths apart."""
+    parts = [Path(p).resolve().parts for p in paths]
+    out = []
+    for i, pp in enumerate(parts):
+        for k in range(1, len(pp) + 1):
+            tail = pp[-k:]
+            if all(q[-k:] != tail for j, q in enumerate(parts) if j != i):
+                break
+        out.append("/".join(tail))
+    return out
+
+
+def duplicates(runs: Sequence[Run]) -> dict[int, int]:
+    """Index of each run that repeats an earlier one (same result fields, same episodes)."""
+    seen: dict[str, int] = {}
+    out = {}
+    for i, r in enumerate(runs):
+        key = json.dumps([result_fields(r), sorted(r.episode_ids)], sort_keys=True, default=str)
+        if key in seen:
+            out[i] = seen[key]
+        else:
+            seen[key] = i
+    return out
 
 
 def groups_differing_only_in(runs: Sequence[Run], key: str) -> list[list[Run]]:

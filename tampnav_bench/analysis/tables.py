@@ -78,7 +78,7 @@ def main_table_markdown(runs: Sequence[Run]) -> str:
         groups.setdefault(row["method"], {})
         style = row["style"]
         if style in groups[row["method"]]:  # two runs of one method and style: keep both
-            groups.setdefault(f"{row['method']} ({row['run']})", {})[style] = row
+            groups.setdefault(row["run"], {})[style] = row
         else:
             groups[row["method"]][style] = row
         splits[style].add(f"{row['benchmark']} {row['split']}")

@@ -35,6 +35,9 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--split", default="val_unseen")
     p.add_argument("--limit", type=int, default=None, help="first N episodes only")
     p.add_argument("--episodes", nargs="+", default=(), metavar="ID", help="these episode ids")
+    p.add_argument("--sample", type=int, default=None, metavar="N",
+                   help="a seeded random subset of N episodes, spread over the houses")
+    p.add_argument("--sample-seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=1, help="local worker processes")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rig", default="paper", help="camera rig preset (paper, r2r-ce, go2)")
@@ -84,6 +87,7 @@ def config_from_args(args: argparse.Namespace, **overrides):
         "policy": args.policy, "policy_kwargs": kwargs, "record": getattr(args, "record", False),
         "benchmark": args.benchmark, "split": args.split, "limit": args.limit,
         "episodes": tuple(str(e) for e in args.episodes), "seed": args.seed,
+        "sample": args.sample, "sample_seed": args.sample_seed,
         "workers": args.workers, "rig": args.rig, "max_decisions": args.max_decisions,
         "step_timeout": args.step_timeout,
     }

@@ -96,7 +96,7 @@ class Sampling:
 
 
 SAMPLING = {
-    "r2r": Sampling(5.0, 2.0, 2.0, 20.0, 4.0, 0.08, 4),
+    "r2r": Sampling(5.0, 2.0, 2.0, 20.0, 4.0, 0.06, 4),
     "rxr": Sampling(7.0, 2.0, 3.0, 35.0, 5.0, 0.08, 3, waypoints=(0.2, 0.55, 0.25)),
 }
 
@@ -327,7 +327,7 @@ class _House:
             a = int(np.argmax(np.where(np.isfinite(v := self.values(first)), v, -1)))
             e = self.values(self.nm.distance_field(self.xy[a]))
             e = np.where(np.isfinite(e), e, 0.0)
-            far = (e >= 0.85 * e.max()) | (e <= 0.15 * e.max())
+            far = (e >= 0.9 * e.max()) | (e <= 0.1 * e.max())
             self._extreme = np.flatnonzero(far & self.goal_ok)
         return self._extreme
 
@@ -336,7 +336,8 @@ class _House:
 
         Main part: ±0.5 m around a draw of the style's distribution. Tail: the long-horizon
         bin used least so far in this house among those the goal's field reaches, with its
-        lower edge raised by FIELD_EXCESS (the field over-estimates the tightened path).
+        lower edge raised by FIELD_EXCESS (the field over-estimates the tightened path); ties
+        go to the longest bin, the hardest to fill.
         """
         s = self.s
         if not tail:
@@ -350,7 +351,7 @@ class _House:
         if not ok:
             return None
         least = min(self.bin_use[b] for b in ok)
-        b = [b for b in ok if self.bin_use[b] == least][0]
+        b = max(b for b in ok if self.bin_use[b] == least)
         return lows[b], min(edges[b + 1], reach)
 
     def run(self) -> list[dict[str, Any]]:

@@ -27,6 +27,9 @@ class RunConfig:
     """Run only the first N episodes of the split (in file order)."""
     episodes: tuple[str, ...] = ()
     """Run only these episode ids."""
+    sample: int | None = None
+    """Run a seeded random subset of N episodes (spread over the houses, unlike ``limit``)."""
+    sample_seed: int = 0
     seed: int = 0
     workers: int = 1
     rig: str = "paper"
@@ -64,7 +67,7 @@ class RunConfig:
     def result_key(self) -> dict[str, Any]:
         """The fields that must match for a resumed run to append to existing results."""
         d = self.to_json()
-        for k in ("workers", "limit", "episodes", "record"):
+        for k in ("workers", "limit", "episodes", "record", "sample", "sample_seed"):
             d.pop(k)
         return d
 

@@ -8,6 +8,7 @@ as it finishes → aggregate all records into ``summary.json``.
 
 from __future__ import annotations
 
+import shlex
 import sys
 import time
 from dataclasses import dataclass
@@ -61,6 +62,11 @@ def select_jobs(cfg: RunConfig) -> tuple[list[EpisodeJob], dict[str, Any]]:
             raise EpisodeError(f"--episodes: ids not in {cfg.benchmark}/{cfg.split}: "
                                f"{missing[:10]}{' …' if len(missing) > 10 else ''}")
         episodes = [by_id[i] for i in cfg.episodes]
+    if cfg.sample is not None:
+        rng = np.random.default_rng(cfg.sample_seed)
+        pick = np.sort(rng.choice(len(episodes), size=min(cfg.sample, len(episodes)),
+                                  replace=False))
+        episodes = [episodes[i] for i in pick]
     if cfg.limit is not None:
         episodes = episodes[: cfg.limit]
     jobs = [
@@ -108,7 +114,7 @@ def run(cfg: RunConfig, out: Path, *, progress: bool = True) -> dict[str, Any]:
                    "requires": sorted(cls.requires),
                    "version": getattr(cls, "version", None),
                    "config": _policy_config(cls, cfg.policy_kwargs)},
-        "command": " ".join(sys.argv),
+        "command": shlex.join(["tampnav-bench", *sys.argv[1:]]),
     }
     rundir.prepare(cfg, resolved)
     done = rundir.finished()
