@@ -177,3 +177,15 @@ def test_resume_refuses_a_different_config(bench_dir, tmp_path):
     run(_cfg(bench_dir, limit=1), tmp_path / "r", progress=False)
     with pytest.raises(RunDirError, match="seed"):
         run(_cfg(bench_dir, limit=1, seed=99), tmp_path / "r", progress=False)
+
+
+def test_resume_refuses_results_of_another_episode_file(bench_dir, tmp_path):
+    from tampnav_bench.harness.results import RunDirError
+
+    out = tmp_path / "r"
+    run(_cfg(bench_dir, limit=1), out, progress=False)
+    cfg = json.loads((out / "config.json").read_text())
+    cfg["benchmark"]["split_sha256"] = "0" * 64  # as if the split file had changed since
+    (out / "config.json").write_text(json.dumps(cfg))
+    with pytest.raises(RunDirError, match="another version of the episode file"):
+        run(_cfg(bench_dir, limit=1), out, progress=False)

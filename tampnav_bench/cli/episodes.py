@@ -52,7 +52,7 @@ def _stats(args: argparse.Namespace) -> int:
             split: split_stats(bench.episodes(split)) for split in splits
         }
     if args.json:
-        json.dump(out, sys.stdout, indent=1, sort_keys=True)
+        json.dump(out, sys.stdout, indent=1)
         print()
         return 0
     for bid, splits in out.items():

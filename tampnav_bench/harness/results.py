@@ -40,6 +40,13 @@ class RunDir:
                 old_cfg = RunConfig.from_json(old["config"])
             except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
                 raise RunDirError(f"{self.config_path}: unreadable ({e})") from e
+            old_split = old.get("benchmark", {}).get("split_sha256")
+            new_split = resolved.get("benchmark", {}).get("split_sha256")
+            if old_split != new_split:
+                raise RunDirError(
+                    f"{self.config_path}: --out holds results for another version of the "
+                    f"episode file (split sha256 {old_split} vs {new_split}); use another --out"
+                )
             if old_cfg.result_key() != cfg.result_key():
                 diff = {k: (v, cfg.result_key()[k]) for k, v in old_cfg.result_key().items()
                         if cfg.result_key()[k] != v}
