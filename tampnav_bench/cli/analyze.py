@@ -118,32 +118,31 @@ def _reasoning(args: argparse.Namespace) -> int:
     return 0
 
 
+def _table_analysis(args: argparse.Namespace, module, table, name: str, title: str,
+                    rows: str) -> int:
+    """Compute one table analysis over the runs and write its .md, .csv and .png."""
+    t = table(_runs(args), n_resamples=args.resamples, seed=args.ci_seed)
+    md = module.format_markdown(t)
+    (args.out / f"{name}.md").write_text(f"# {title}\n\n" + md
+                                         + f"\nMade by `{_command()}`\n")
+    _write_csv(args.out / f"{name}.csv", t[rows])
+    module.plot(t, args.out / f"{name}.png", _command())
+    print(md)
+    return 0
+
+
 def _long_horizon(args: argparse.Namespace) -> int:
     from tampnav_bench.analysis import long_horizon
 
-    t = long_horizon.long_horizon_table(_runs(args), n_resamples=args.resamples,
-                                        seed=args.ci_seed)
-    md = long_horizon.format_markdown(t)
-    (args.out / "long_horizon.md").write_text("# Long-horizon episodes\n\n" + md
-                                              + f"\nMade by `{_command()}`\n")
-    _write_csv(args.out / "long_horizon.csv", t["totals"])
-    long_horizon.plot(t, args.out / "long_horizon.png", _command())
-    print(md)
-    return 0
+    return _table_analysis(args, long_horizon, long_horizon.long_horizon_table,
+                           "long_horizon", "Long-horizon episodes", "totals")
 
 
 def _intervention(args: argparse.Namespace) -> int:
     from tampnav_bench.analysis import intervention
 
-    t = intervention.intervention_table(_runs(args), n_resamples=args.resamples,
-                                        seed=args.ci_seed)
-    md = intervention.format_markdown(t)
-    (args.out / "intervention.md").write_text("# Intervention\n\n" + md
-                                              + f"\nMade by `{_command()}`\n")
-    _write_csv(args.out / "intervention.csv", t["rows"])
-    intervention.plot(t, args.out / "intervention.png", _command())
-    print(md)
-    return 0
+    return _table_analysis(args, intervention, intervention.intervention_table,
+                           "intervention", "Intervention", "rows")
 
 
 def _depth_noise(args: argparse.Namespace) -> int:
