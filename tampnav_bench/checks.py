@@ -30,16 +30,9 @@ def check_environment(scene: str | None = None) -> None:
 
 def check_policy(name: str, scene: str = "house-gen-v1-tiny-s0000", steps: int = 3) -> None:
     """Instantiate a registered policy and let it act a few steps on a tiny scene."""
-    import numpy as np
-
     from tampnav_bench.envs.tampnav_env import TampNavEnv
-    from tampnav_bench.harness.episode import odom_transform
-    from tampnav_bench.policies.base import (
-        EpisodeInfo,
-        PolicyObservation,
-        PolicyOutput,
-        PrivilegedInfo,
-    )
+    from tampnav_bench.harness.episode import odom_transform, policy_observation
+    from tampnav_bench.policies.base import EpisodeInfo, PolicyOutput
     from tampnav_bench.policies.registry import make_policy
 
     policy = make_policy(name)
@@ -50,18 +43,8 @@ def check_policy(name: str, scene: str = "house-gen-v1-tiny-s0000", steps: int =
         policy.reset(EpisodeInfo("check", env.sim.scene.scene_id, "Walk to the goal."), 0)
         to_odom = odom_transform(task.start, task.start_yaw)
         for step in range(steps):
-            path = env.sim.navmap.shortest_path(obs["pose"][:2], np.array(task.goal[:2]))
-            pts = np.column_stack([path, np.zeros(len(path)), np.ones(len(path))])
-            priv = PrivilegedInfo(goal=(to_odom @ np.array([*task.goal, 1.0]))[:3],
-                                  path=(pts @ to_odom.T)[:, :3],
-                                  geodesic_to_goal=info["geodesic_to_goal"])
-            pobs = PolicyObservation(
-                step=step, odometry=obs["odometry"], elapsed=0.0,
-                view_names=env.sim.rig.view_names, intrinsics=info["intrinsics"],
-                cam_to_odom=np.einsum("ij,vjk->vik", to_odom, info["cam_to_world"]),
-                rgb=obs["rgb"], depth=obs["depth"], semantic=obs.get("semantic"),
-                privileged=priv if "privileged" in policy.requires else None,
-            )
+            pobs = policy_observation(env, step, obs, info, to_odom, None,
+                                      frozenset(policy.requires))
             out = policy.act(pobs)
             if not isinstance(out, PolicyOutput):
                 raise TypeError(f"policy {name!r}.act returned {type(out).__name__}, "

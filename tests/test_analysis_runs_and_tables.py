@@ -54,6 +54,9 @@ def test_labels_and_groups(tmp_path):
                                            "tampnav reasoning=dense",
                                            "tampnav σ=0.1 reasoning=auto"]
     assert auto_labels(runs[2:4]) == ["tampnav reasoning=auto", "tampnav reasoning=dense"]
+    s = write_run(tmp_path / "s", [make_record("1")], RunConfig(policy="oracle", sample=100))
+    assert auto_labels(load_runs([a, s, b])) == ["oracle full", "oracle sample=100",
+                                                 "random full"]
     groups = groups_differing_only_in(runs, "policy_kwargs.reasoning")
     assert [[r.path.name for r in g] for g in groups] == [["c", "d"]]
     groups = groups_differing_only_in(runs, "depth_noise_sigma")
@@ -110,6 +113,13 @@ def test_long_horizon_table(tmp_path):
     assert bins["50–60"]["sr"]["random"] == 50.0 and bins["210+"]["sr"]["random"] == 0.0
     md = long_horizon.format_markdown(t)
     assert "| 210+ | 1 | 100.0 | 0.0 |" in md
+    # A run on a subset of the episodes is left out (and said so), not allowed to shrink
+    # the others' comparison to its own episodes.
+    sub = write_run(tmp_path / "s", recs(set())[:3], RunConfig(policy="blind"))
+    t = long_horizon.long_horizon_table(load_runs([a, b, sub]), n_resamples=200)
+    assert [x["n"] for x in t["totals"]] == [4, 4]
+    assert [(x["run"], x["covers"], x["of"]) for x in t["excluded"]] == [("blind", 3, 5)]
+    assert "| blind | left out: runs on 3 of the 5 episodes" in long_horizon.format_markdown(t)
 
 
 def test_intervention_table(tmp_path):

@@ -28,12 +28,12 @@ def env():
     e.close()
 
 
-def run(env, seed=0, max_steps=20, **kw):
+def run(env, seed=0, max_steps=20, task=TASK, **kw):
     """One episode the way the harness runs it; returns outputs, env infos, final geodesic."""
     policy = TampNavPolicy(**kw)
-    obs, info = env.reset(seed=seed, options={"task": TASK})
-    policy.reset(EpisodeInfo(TASK.episode_id, TINY, INSTRUCTION), seed)
-    to_odom = odom_transform(TASK.start, TASK.start_yaw)
+    obs, info = env.reset(seed=seed, options={"task": task})
+    policy.reset(EpisodeInfo(task.episode_id, TINY, task.instruction), seed)
+    to_odom = odom_transform(task.start, task.start_yaw)
     outs, infos, last = [], [], None
     for step in range(max_steps):
         cam = np.einsum("ij,vjk->vik", to_odom, info["cam_to_world"])
@@ -136,3 +136,37 @@ def test_reasoning_modes(env, mode):
     else:
         assert flags == [t % 2 == 0 for t in range(len(outs))]
     assert all(o.extra["think_violation"] is None for o in outs)
+
+
+LOST = ("Walk past the blue bathtub. Walk past the green bed. Walk past the white toilet. "
+        "Stop next to the yellow fridge.")
+
+
+@pytest.mark.parametrize("mode", ["auto", "dense", "fixed", "never"])
+def test_only_reasoning_steps_change_the_plan(env, mode):
+    """Rule 5: re-plans from memory need a reasoning step; auto defers none.
+
+    The tiny house has no bathtub, bed or toilet, so the first sub-goal can only be given up
+    (a re-plan from memory: unseen for three decisions); the fridge is then skipped to.
+    """
+    task = TASK.__class__(**{**TASK.__dict__, "instruction": LOST, "episode_id": "tiny-lost"})
+    outs, _, geo = run(env, reasoning=mode, fixed_interval=4, task=task)
+    infos = [o.extra["backend"] for o in outs]
+    for o, b in zip(outs, infos):
+        if not o.reasoned:
+            assert all(e.startswith(("start", "reached", "skip to")) for e in b["events"]), b
+        else:
+            assert b["deferred"] == []
+    deferred = [e for b in infos for e in b["deferred"]]
+    gave_up = [e for b in infos for e in b["events"] if e.startswith("gave up")]
+    if mode in ("auto", "dense"):
+        assert not deferred and gave_up == ["gave up on the blue bathtub"]
+        assert isinstance(outs[-1].action, StopAction) and geo < 1.0
+    elif mode == "never":
+        assert set(deferred) == {"gave up on the blue bathtub"} and not gave_up
+        assert not isinstance(outs[-1].action, StopAction), "it searches for the bathtub"
+    else:
+        assert deferred and gave_up == ["gave up on the blue bathtub"]
+        first = next(i for i, b in enumerate(infos) if b["deferred"])
+        done = next(i for i, b in enumerate(infos) if "gave up on the blue bathtub" in b["events"])
+        assert outs[done].reasoned and done > first and done % 4 == 0

@@ -68,6 +68,18 @@ def long_horizon_table(runs: Sequence[Run], *, n_resamples: int = 10_000,
     groups: dict[tuple[str, str], list[Run]] = {}
     for r in runs:
         groups.setdefault((r.benchmark, r.split), []).append(r)
+    # Within a benchmark / split, runs are compared on the largest run's episodes; a run on
+    # a subset of them (a --sample run next to full-split runs) would shrink everyone's
+    # sample to its own, so it is left out here and listed in "excluded".
+    excluded = []
+    for k, g in list(groups.items()):
+        largest = set(max(g, key=lambda r: len(r.episode_ids)).episode_ids)
+        keep = [r for r in g if largest <= set(r.episode_ids)]
+        excluded += [{"run": r.label, "n_all": len(r.records), "benchmark": k[0],
+                      "split": k[1], "covers": len(largest & set(r.episode_ids)),
+                      "of": len(largest)} for r in g if r not in keep]
+        groups[k] = keep
+    runs = [r for r in runs if r in groups[(r.benchmark, r.split)]]
     shared = {k: set(common_ids(g)) for k, g in groups.items()}
     per_run_ids = []
     for r in runs:
@@ -92,7 +104,8 @@ def long_horizon_table(runs: Sequence[Run], *, n_resamples: int = 10_000,
         totals.append({"run": run.label, "n": len(ids), "n_all": len(run.records),
                        "SR": 100 * m, "SR_lo": 100 * lo, "SR_hi": 100 * hi})
     return {"mode": mode, "min_length_m": MIN_LENGTH, "bin_actions": BIN_WIDTH,
-            "forward_step_m": FORWARD_STEP, "bins": list(bins.values()), "totals": totals}
+            "forward_step_m": FORWARD_STEP, "bins": list(bins.values()), "totals": totals,
+            "excluded": excluded}
 
 
 def format_markdown(table: dict[str, Any]) -> str:
@@ -110,6 +123,10 @@ def format_markdown(table: dict[str, Any]) -> str:
     for t in table["totals"]:
         lines.append(f"| {t['run']} | {t['n']} | {t['n_all']} | {f(t['SR'])} | "
                      f"[{f(t['SR_lo'])}, {f(t['SR_hi'])}] |")
+    for x in table.get("excluded", []):
+        lines.append(f"| {x['run']} | left out: runs on {x['covers']} of the {x['of']} "
+                     f"episodes of {x['benchmark']} / {x['split']} compared here | "
+                     f"{x['n_all']} | – | – |")
     runs = [t["run"] for t in table["totals"]]
     lines += ["", "| bin (forward actions) | episodes | " + " | ".join(f"SR {r}" for r in runs)
               + " |", "|---|---|" + "---|" * len(runs)]

@@ -168,6 +168,17 @@ def _main_section(rep: _Report, runs: Sequence[Run]) -> None:
     rep.table("episodes", _episode_rows(runs))
 
 
+def _per_group(rep: _Report, groups: Sequence[Sequence[Run]], base: str, make_table,
+               fmt, plot, caption: str) -> None:
+    """Table, figure and CSV/Parquet for each group of paired runs (``base``, ``base_2``…)."""
+    for k, g in enumerate(groups):
+        t = make_table(g)
+        name = base if len(groups) == 1 else f"{base}_{k + 1}"
+        rep.add(fmt(t))
+        rep.figure(name, caption, g, lambda p, c, t=t: plot(t, p, c))
+        rep.table(name, t["rows"])
+
+
 def _depth_noise_section(rep: _Report, runs: Sequence[Run], n_resamples: int, seed: int) -> None:
     from tampnav_bench.analysis import depth_noise
 
@@ -181,13 +192,10 @@ def _depth_noise_section(rep: _Report, runs: Sequence[Run], n_resamples: int, se
     rep.add("## Depth noise", "", "Multiplicative noise on the selected pixel's depth, "
             "d̃ = D(u, v)·ε with ε ~ N(1, σ²); perturbed waypoints in non-navigable space are "
             "snapped to the nearest navigable point (paper §4.4).", "")
-    for k, g in enumerate(groups):
-        t = depth_noise.noise_table(g, n_resamples=n_resamples, seed=seed)
-        name = "depth_noise" if len(groups) == 1 else f"depth_noise_{k + 1}"
-        rep.add(depth_noise.format_markdown(t))
-        rep.figure(name, "SR under depth noise and ΔSR against σ = 0 (paired bootstrap CI)", g,
-                   lambda p, c, t=t: depth_noise.plot(t, p, c))
-        rep.table(name, t["rows"])
+    _per_group(rep, groups, "depth_noise",
+               lambda g: depth_noise.noise_table(g, n_resamples=n_resamples, seed=seed),
+               depth_noise.format_markdown, depth_noise.plot,
+               "SR under depth noise and ΔSR against σ = 0 (paired bootstrap CI)")
 
 
 def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
@@ -273,13 +281,10 @@ def _intervention_section(rep: _Report, runs: Sequence[Run], n_resamples: int,
                            "--reasoning (auto, dense, fixed, never).")
         return
     rep.add("## Intervention: when to reason", "")
-    for k, g in enumerate(groups):
-        t = intervention.intervention_table(g, n_resamples=n_resamples, seed=seed)
-        name = "intervention" if len(groups) == 1 else f"intervention_{k + 1}"
-        rep.add(intervention.format_markdown(t))
-        rep.figure(name, "SR against CoT ratio per reasoning strategy", g,
-                   lambda p, c, t=t: intervention.plot(t, p, c))
-        rep.table(name, t["rows"])
+    _per_group(rep, groups, "intervention",
+               lambda g: intervention.intervention_table(g, n_resamples=n_resamples, seed=seed),
+               intervention.format_markdown, intervention.plot,
+               "SR against CoT ratio per reasoning strategy")
 
 
 def build_report(paths: Sequence[str | Path], out: str | Path, *,

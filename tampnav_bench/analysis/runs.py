@@ -199,41 +199,46 @@ def _fmt_value(v: Any) -> str:
     return str(v)
 
 
-def differing_fields(runs: Sequence[Run]) -> list[str]:
+def differing_fields(runs: Sequence[Run], exclude: Sequence[str] = ()) -> list[str]:
     """Result fields whose value is not the same in every run (sorted, ``policy`` first)."""
     flat = [result_fields(r) for r in runs]
-    keys = sorted({k for f in flat for k in f})
+    keys = sorted({k for f in flat for k in f} - set(exclude))
     diff = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flat}) > 1]
     return sorted(diff, key=lambda k: (k != "policy", k))
 
 
-def auto_labels(runs: Sequence[Run]) -> list[str]:
+def _field_words(f: dict[str, Any], diff: Sequence[str]) -> list[str]:
+    parts = []
+    for k in diff:
+        if k == "policy":
+            parts.append(str(f.get(k)))
+        elif k.startswith("policy_kwargs.") and k not in f:
+            continue  # this policy has no such argument: say nothing
+        elif k == "depth_noise_sigma" and not f.get(k):
+            continue  # no depth noise: the default, not worth a word
+        elif k == "sample" and f.get(k) is None:
+            parts.append("full")  # the whole split, not a --sample subset
+        else:
+            name = SHORT_NAMES.get(k, k.removeprefix("policy_kwargs."))
+            parts.append(f"{name}={_fmt_value(f.get(k, '–'))}")
+    return parts
+
+
+def auto_labels(runs: Sequence[Run], exclude: Sequence[str] = ()) -> list[str]:
     """Labels from the config fields that differ between the runs, else the folder names.
 
     ``oracle`` / ``random`` when only the policy differs; ``oracle σ=0.1`` in a depth-noise sweep;
-    ``tampnav reasoning=auto``; duplicates get the folder name appended.
+    ``tampnav reasoning=auto``; ``full`` / ``sample=100`` when the episode sets differ;
+    duplicates get the folder name appended. ``exclude`` names fields never to mention.
     """
     if len(runs) == 1:
         return [runs[0].path.name]
-    diff = differing_fields(runs)
+    diff = differing_fields(runs, exclude)
     if diff and "policy" not in diff:
         diff = ["policy", *diff]  # always say which policy
-    labels = []
     suffix = _unique_suffixes([r.path for r in runs])
-    for r, suf in zip(runs, suffix):
-        f = result_fields(r)
-        parts = []
-        for k in diff:
-            if k == "policy":
-                parts.append(str(f.get(k)))
-            elif k.startswith("policy_kwargs.") and k not in f:
-                continue  # this policy has no such argument: say nothing
-            elif k == "depth_noise_sigma" and not f.get(k):
-                continue  # no depth noise: the default, not worth a word
-            else:
-                name = SHORT_NAMES.get(k, k.removeprefix("policy_kwargs."))
-                parts.append(f"{name}={_fmt_value(f.get(k, '–'))}")
-        labels.append(" ".join(parts) if parts else suf)
+    labels = [" ".join(_field_words(result_fields(r), diff)) or suf
+              for r, suf in zip(runs, suffix)]
     counts: dict[str, int] = {}
     for lab in labels:
         counts[lab] = counts.get(lab, 0) + 1

@@ -12,7 +12,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from tampnav_bench.analysis.runs import Run, result_fields
+from tampnav_bench.analysis.runs import Run, auto_labels, differing_fields, result_fields
 
 #: (column, aggregate key, scale, decimals)
 R2R_COLUMNS = (("NE↓", "ne_mean", 1.0, 2), ("OS↑", "oracle_success_mean", 100.0, 1),
@@ -43,20 +43,10 @@ def _cell(agg: dict[str, Any], key: str, scale: float, decimals: int) -> str:
 
 def method_labels(runs: Sequence[Run]) -> list[str]:
     """Run labels with benchmark and split left out (they become the table's column groups)."""
-    flat = [{k: v for k, v in result_fields(r).items() if k not in ("benchmark", "split")}
-            for r in runs]
-    keys = sorted({k for f in flat for k in f})
-    diff = [k for k in keys if len({repr(f.get(k)) for f in flat}) > 1]
-    diff.sort(key=lambda k: (k != "policy", k))
-    out = []
-    for r, f in zip(runs, flat):
-        parts = [str(f.get(k)) if k == "policy" else
-                 f"{k.removeprefix('policy_kwargs.').replace('depth_noise_sigma', 'σ')}="
-                 f"{f.get(k):g}" if isinstance(f.get(k), float) else
-                 f"{k.removeprefix('policy_kwargs.')}={f.get(k)!s}"
-                 for k in diff if k == "policy" or k in f]
-        out.append(" ".join(parts) if parts else str(f.get("policy", r.label)))
-    return out
+    exclude = ("benchmark", "split")
+    if len(runs) == 1 or not differing_fields(runs, exclude):
+        return [str(result_fields(r).get("policy", r.label)) for r in runs]
+    return auto_labels(runs, exclude=exclude)
 
 
 def main_rows(runs: Sequence[Run]) -> list[dict[str, Any]]:

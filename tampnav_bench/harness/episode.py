@@ -118,6 +118,42 @@ def _describe(act: Any) -> dict[str, Any]:
     return {"kind": "invalid", "repr": repr(act)[:200]}
 
 
+def policy_observation(env: TampNavEnv, step: int, obs: dict[str, Any], info: dict[str, Any],
+                       to_odom: np.ndarray, last_outcome: dict[str, Any] | None,
+                       requires: frozenset[str] | set[str]) -> PolicyObservation:
+    """What a policy sees at one decision, in the episode's odometry frame.
+
+    Images only if the policy ``requires`` them, the privileged channel only for oracles.
+    """
+    x, y, _ = obs["pose"]
+    task = env.task
+    needs_images = bool({"rgb", "depth", "semantic"} & set(requires))
+    priv = None
+    if "privileged" in requires:
+        nav = env.sim.navmap
+        try:
+            path = nav.distance_field(np.array(task.goal[:2])).path_from(
+                np.array([x, y]), tighten=False)
+        except ValueError:
+            path = None
+        pts = np.zeros((0, 3)) if path is None else np.column_stack(
+            [path, np.zeros(len(path))])
+        hom = np.column_stack([pts, np.ones(len(pts))])
+        goal_h = np.array([*task.goal, 1.0])
+        priv = PrivilegedInfo(goal=(to_odom @ goal_h)[:3], path=(hom @ to_odom.T)[:, :3],
+                              geodesic_to_goal=float(info["geodesic_to_goal"]))
+    return PolicyObservation(
+        step=step, odometry=np.array(obs["odometry"], dtype=float),
+        elapsed=float(env.sim.data.time), view_names=env.sim.rig.view_names,
+        intrinsics=info["intrinsics"],
+        cam_to_odom=np.einsum("ij,vjk->vik", to_odom, info["cam_to_world"]),
+        rgb=obs["rgb"] if needs_images else None,
+        depth=obs["depth"] if needs_images else None,
+        semantic=obs.get("semantic") if "semantic" in requires else None,
+        privileged=priv, last_outcome=last_outcome,
+    )
+
+
 class EpisodeRunner:
     """Runs episodes for one policy in one process, reusing the environment across scenes."""
 
@@ -131,7 +167,6 @@ class EpisodeRunner:
         needs = getattr(self.policy, "requires", frozenset())
         self.needs_images = bool({"rgb", "depth", "semantic"} & set(needs))
         self.needs_semantic = "semantic" in needs
-        self.privileged = "privileged" in needs
 
     def _env(self, scene_id: str) -> TampNavEnv:
         if self.env is None:
@@ -268,33 +303,8 @@ class EpisodeRunner:
         return record
 
     def _policy_obs(self, step, obs, info, env, to_odom, last_outcome) -> PolicyObservation:
-        x, y, yaw = obs["pose"]
-        task = env.task
-        odo = obs["odometry"]
-        cam = np.einsum("ij,vjk->vik", to_odom, info["cam_to_world"])
-        priv = None
-        if self.privileged:
-            nav = env.sim.navmap
-            try:
-                path = nav.distance_field(np.array(task.goal[:2])).path_from(
-                    np.array([x, y]), tighten=False)
-            except ValueError:
-                path = None
-            pts = np.zeros((0, 3)) if path is None else np.column_stack(
-                [path, np.zeros(len(path))])
-            hom = np.column_stack([pts, np.ones(len(pts))])
-            goal_h = np.array([*task.goal, 1.0])
-            priv = PrivilegedInfo(goal=(to_odom @ goal_h)[:3], path=(hom @ to_odom.T)[:, :3],
-                                  geodesic_to_goal=float(info["geodesic_to_goal"]))
-        return PolicyObservation(
-            step=step, odometry=np.array(odo, dtype=float),
-            elapsed=float(env.sim.data.time), view_names=env.sim.rig.view_names,
-            intrinsics=info["intrinsics"], cam_to_odom=cam,
-            rgb=obs["rgb"] if self.needs_images else None,
-            depth=obs["depth"] if self.needs_images else None,
-            semantic=obs.get("semantic") if self.needs_semantic else None,
-            privileged=priv, last_outcome=last_outcome,
-        )
+        return policy_observation(env, step, obs, info, to_odom, last_outcome,
+                                  getattr(self.policy, "requires", frozenset()))
 
     def _score(self, job, env, field, d0, trajectory, decisions, stop_called, end_reason, error,
                atomic_total, collisions, wall) -> dict[str, Any]:

@@ -31,6 +31,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from types import TracebackType
+from typing import Self
 
 import mujoco
 import numpy as np
@@ -192,7 +193,27 @@ def _offscreen_settings(
         g.offwidth, g.offheight, q.offsamples = saved
 
 
-class RigRenderer:
+class _Closing:
+    """Context-manager support for a renderer with an idempotent ``close``."""
+
+    def close(self) -> None:
+        """Free resources (overridden)."""
+
+    def __enter__(self) -> Self:
+        """Use as a context manager that closes on exit."""
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        """Close the renderer."""
+        self.close()
+
+
+class RigRenderer(_Closing):
     """Render all views of a rig with one scene update and one read-back per observation."""
 
     def __init__(self, model: mujoco.MjModel, rig: CameraRig, *, shadows: bool = False) -> None:
@@ -287,19 +308,6 @@ class RigRenderer:
             self._gl.free()
             self._gl = None
 
-    def __enter__(self) -> RigRenderer:
-        """Use as a context manager that closes on exit."""
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        """Close the renderer."""
-        self.close()
-
     def __del__(self) -> None:
         """Free GL resources if the renderer was not closed."""
         try:
@@ -308,7 +316,7 @@ class RigRenderer:
             pass
 
 
-class NaiveRenderer:
+class NaiveRenderer(_Closing):
     """Baseline: ``mujoco.Renderer`` with separate RGB and depth (and semantic) passes per view.
 
     Renders the same images as :class:`RigRenderer` (same groups, flags and MSAA setting);
@@ -366,15 +374,3 @@ class NaiveRenderer:
             self._renderer.close()
             self._renderer = None
 
-    def __enter__(self) -> NaiveRenderer:
-        """Use as a context manager that closes on exit."""
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        """Close the renderer."""
-        self.close()

@@ -28,7 +28,17 @@ Rules, per decision:
    (unless it passed a landmark with the next one already in sight), at a junction (two or
    more open directions other than back, 2 m from where it last reasoned), when lost, or
    when stopping.
-5. **Answer** in the strict JSON schema; the policy parses it like any model's answer.
+5. **Re-planning from memory needs reasoning.** As in the paper's AT-Mem, the reasoning
+   text carries the agent's progress state: only a reasoning step may change its sub-goal on
+   evidence from its history (give up a landmark unseen for some steps, count an exit as
+   done after the last step went through a doorway, a hallway as entered after some moves).
+   What the current views show is acted on at any step: reaching the landmark in view,
+   skipping ahead to a later landmark in view, stopping at the final one. A step that may
+   not reason (``fixed`` between its intervals, ``never``) keeps its plan and defers the
+   re-plan (recorded as ``deferred``). So the reasoning strategy changes what the agent
+   does, which the intervention table measures; ``auto`` reasons whenever a re-plan is due,
+   so it never defers one, and ``dense`` acts like ``auto`` with more reasoning text.
+6. **Answer** in the strict JSON schema; the policy parses it like any model's answer.
 """
 
 from __future__ import annotations
@@ -83,6 +93,22 @@ class ReferenceSettings:
     min_pixels: int = 40
 
 
+@dataclass
+class _Step:
+    """What one pass of the rules decided."""
+
+    action: tuple[str, int, int, np.ndarray] | None
+    stop: bool
+    why: str
+    events: list[str]
+    updates: list[str]
+    """Re-plans from memory made (sub-goal changes not caused by what is in view)."""
+    junction: bool
+    opens: list[float]
+    trigger: bool
+    """Whether, left to itself (``auto``), the agent reasons at this step."""
+
+
 def _article(word: str) -> str:
     return "an" if word[:1] in "aeiou" else "a"
 
@@ -91,6 +117,8 @@ class ReferenceBackend:
     """Rule-based answerer (see the module docstring); one instance per policy."""
 
     name: ClassVar[str] = "reference"
+    version: ClassVar[str] = "reference-v2"
+    """v2: only reasoning steps re-plan from memory (rule 5); v1 did so on any step."""
 
     def __init__(self, **settings: Any) -> None:
         self.settings = ReferenceSettings(**settings)
@@ -110,7 +138,7 @@ class ReferenceBackend:
 
     def describe(self) -> dict[str, Any]:
         """Settings for config.json."""
-        return {"name": self.name, **asdict(self.settings)}
+        return {"name": self.name, "version": self.version, **asdict(self.settings)}
 
     def reset(self, episode: EpisodeInfo, seed: int) -> None:
         """Read the instruction; forget the previous episode."""
@@ -212,19 +240,55 @@ class ReferenceBackend:
 
     def _decide(self, request: DecisionRequest) -> tuple[Decision, dict[str, Any]]:
         obs = request.observation
-        s = self.settings
-        p = perceive(obs, min_pixels=s.min_pixels)
+        p = perceive(obs, min_pixels=self.settings.min_pixels)
         names = request.view_names
-        step = obs.step
         status = self._note_outcome(obs.last_outcome)
         self.visited.append(p.position.copy())
+        saved = (self.k, self.unseen, self.turn_pending, self.last_door)
+        r = self._rules(p, names, obs.step, status, hold=False)
+        think_now = {"required": True, "forbidden": False}.get(request.think_policy,
+                                                               r.trigger)
+        deferred: list[str] = []
+        if not think_now and r.updates:
+            deferred = r.updates
+            self.k, self.unseen, self.turn_pending, self.last_door = saved
+            r = self._rules(p, names, obs.step, status, hold=True)
+        sg = self.subgoal
+        if r.action is not None and self.turn_pending is not None:
+            self.turn_pending = None
+        self.last_target = None if r.action is None else np.asarray(r.action[3], dtype=float)
+        if think_now:
+            self.last_anchor = p.position.copy()
+        think = self._reasoning(p, names, sg, r.why, r.events, r.junction, r.opens) \
+            if think_now else None
+        info = {"subgoal": self.k, "subgoals": len(self.plan.subgoals),
+                "target": None if sg is None else sg.describe(), "events": r.events,
+                "deferred": deferred,
+                "seen": [f"{d.category}@{names[d.view]}" for d in p.detections[:6]],
+                "junction": r.junction, "unseen": self.unseen}
+        if r.stop or r.action is None:
+            return Decision("stop", think=think), info
+        view, u, v, _ = r.action
+        return Decision("point", view=view, u=u, v=v, think=think), info
+
+    def _rules(self, p: Percept, names: tuple[str, ...], step: int, status: str | None,
+               hold: bool) -> _Step:
+        """Apply the rules once; ``hold`` (a step without reasoning) defers re-plans."""
+        s = self.settings
         events: list[str] = []
+        updates: list[str] = []
+
+        def advance(k: int, event: str) -> None:
+            events.append(event)
+            updates.append(event)
+            self._start_subgoal(k)
+
         if step == 0 and self.plan.subgoals:
             events.append("start")
         sg = self.subgoal
-        if sg is not None and sg.kind == "exit" and self.last_door and status == "reached":
-            events.append(f"went through a doorway: {sg.describe()}")
-            self._start_subgoal(self.k + 1)
+        if not hold and sg is not None and sg.kind == "exit" and self.last_door \
+                and status == "reached":
+            advance(self.k + 1, f"went through a doorway: {sg.describe()}")
         action: tuple[str, int, int, np.ndarray] | None = None
         stop = False
         why = ""
@@ -234,15 +298,14 @@ class ReferenceBackend:
             if sg is None:
                 stop, why = True, "every part of the instruction is done"
                 break
-            if sg.kind == "room" and not ROOM_CUES.get(sg.room or "", ()) \
+            if not hold and sg.kind == "room" and not ROOM_CUES.get(sg.room or "", ()) \
                     and self.unseen >= s.blind_room_steps:
                 if sg.final:
                     stop, why = True, (f"I have walked {self.unseen} steps into what should be "
                                        f"{sg.describe()}, which I cannot recognise by its "
                                        f"objects: I stop here")
                     break
-                events.append(f"walked through {sg.describe()}")
-                self._start_subgoal(self.k + 1)
+                advance(self.k + 1, f"walked through {sg.describe()}")
                 continue
             seen = self._matches(sg, p)
             if not seen and not sg.final:
@@ -282,10 +345,8 @@ class ReferenceBackend:
             self.unseen += 1
         elif target_det is not None:
             self.unseen = 0
-        lost = self.unseen >= s.lost_after
-        if lost and sg is not None and not sg.final:
-            events.append(f"gave up on {sg.describe()}")
-            self._start_subgoal(self.k + 1)
+        if not hold and self.unseen >= s.lost_after and sg is not None and not sg.final:
+            advance(self.k + 1, f"gave up on {sg.describe()}")
             sg = self.subgoal
         if step >= s.max_steps - 1 and not stop:
             stop, why = True, f"I have used my budget of {s.max_steps} decisions"
@@ -313,9 +374,6 @@ class ReferenceBackend:
                        f"{names[view]} view looks promising and {reason}")
         if target_det is not None:
             self.last_door = False
-        if action is not None and self.turn_pending is not None:
-            self.turn_pending = None
-        self.last_target = None if action is None else np.asarray(action[3], dtype=float)
         new_place = self.last_anchor is None or math.hypot(
             *(p.position - self.last_anchor)) >= s.junction_spacing
         # A sub-goal change matters unless it is a landmark passed with the next one in sight.
@@ -323,19 +381,7 @@ class ReferenceBackend:
             bool(events) and target_det is None)
         trigger = (changed or stop or self.unseen == 2
                    or (junction and target_det is None and new_place))
-        think_now = {"required": True, "forbidden": False}.get(request.think_policy, trigger)
-        if think_now:
-            self.last_anchor = p.position.copy()
-        think = self._reasoning(p, names, sg, why, events, junction, opens) if think_now \
-            else None
-        info = {"subgoal": self.k, "subgoals": len(self.plan.subgoals),
-                "target": None if sg is None else sg.describe(), "events": events,
-                "seen": [f"{d.category}@{names[d.view]}" for d in p.detections[:6]],
-                "junction": junction, "unseen": self.unseen}
-        if stop or action is None:
-            return Decision("stop", think=think), info
-        view, u, v, _ = action
-        return Decision("point", view=view, u=u, v=v, think=think), info
+        return _Step(action, stop, why, events, updates, junction, opens, trigger)
 
     def _note_outcome(self, outcome: dict[str, Any] | None) -> str | None:
         """The last action's status; remembers targets the controller could not reach."""
