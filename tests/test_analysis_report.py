@@ -80,6 +80,21 @@ def test_report_says_what_it_left_out(tmp_path):
         assert what in md
 
 
+def test_report_lists_failed_episodes_with_their_reason(tmp_path):
+    from tampnav_bench.analysis.report import build_report
+
+    recs = [make_record("1"), make_record("2", error="policy raised ValueError: bad | pixel",
+                                           success=False)]
+    recs[1]["end_reason"] = "policy_error"
+    p = write_run(tmp_path / "run", recs, RunConfig(policy="oracle"))
+    md = build_report([p], tmp_path / "r", n_resamples=50).read_text()
+    assert "## Failed episodes" in md
+    assert "| run | policy_error | 1 | 2 | policy raised ValueError: bad \\| pixel |" in md
+    clean = write_run(tmp_path / "clean", [make_record("1")], RunConfig(policy="oracle"))
+    assert "## Failed episodes" not in build_report([clean], tmp_path / "c",
+                                                    n_resamples=50).read_text()
+
+
 def test_missing_extra_names_it(monkeypatch):
     from tampnav_bench.analysis._extras import MissingExtraError, require
 

@@ -119,7 +119,8 @@ def test_long_horizon_table(tmp_path):
     t = long_horizon.long_horizon_table(load_runs([a, b, sub]), n_resamples=200)
     assert [x["n"] for x in t["totals"]] == [4, 4]
     assert [(x["run"], x["covers"], x["of"]) for x in t["excluded"]] == [("blind", 3, 5)]
-    assert "| blind | left out: runs on 3 of the 5 episodes" in long_horizon.format_markdown(t)
+    assert "Left out (each runs on a subset of the episodes compared here): blind (3 of the 5 " \
+        "episodes of r2r-proc-v1 / val_unseen)." in long_horizon.format_markdown(t)
 
 
 def test_intervention_table(tmp_path):
@@ -142,6 +143,12 @@ def test_intervention_table(tmp_path):
     assert rows["fixed"]["dSR"] == pytest.approx(-100 * 2 / 6)
     md = intervention.format_markdown(t)
     assert "| auto | 25.0 | 83.3 |" in md and "−75.0%" in md
+    # A run made without --reasoning is known by the policy's resolved default.
+    default = write_run(tmp_path / "default", [make_record("1")], RunConfig(policy="tampnav"))
+    cfg = json.loads((default / "config.json").read_text())
+    cfg["policy"]["config"] = {"reasoning": "auto"}
+    (default / "config.json").write_text(json.dumps(cfg))
+    assert intervention.strategy(load_runs([default])[0]) == "auto"
 
 
 def test_common_ids(tmp_path):

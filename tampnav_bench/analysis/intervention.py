@@ -26,8 +26,14 @@ STRATEGY_KEY = "policy_kwargs.reasoning"
 
 
 def strategy(run: Run) -> str:
-    """The run's reasoning strategy (``policy_kwargs.reasoning``), else its label."""
+    """The run's reasoning strategy.
+
+    ``policy_kwargs.reasoning``, else the policy's resolved default (``config.json`` →
+    policy → config → reasoning), else the run's label.
+    """
     v = field_value(run, STRATEGY_KEY)
+    if v is None:
+        v = ((run.resolved.get("policy") or {}).get("config") or {}).get("reasoning")
     return str(v) if v is not None else run.label
 
 

@@ -123,10 +123,11 @@ def format_markdown(table: dict[str, Any]) -> str:
     for t in table["totals"]:
         lines.append(f"| {t['run']} | {t['n']} | {t['n_all']} | {f(t['SR'])} | "
                      f"[{f(t['SR_lo'])}, {f(t['SR_hi'])}] |")
-    for x in table.get("excluded", []):
-        lines.append(f"| {x['run']} | left out: runs on {x['covers']} of the {x['of']} "
-                     f"episodes of {x['benchmark']} / {x['split']} compared here | "
-                     f"{x['n_all']} | – | – |")
+    if table.get("excluded"):
+        lines += ["", "Left out (each runs on a subset of the episodes compared here): "
+                  + "; ".join(f"{x['run']} ({x['covers']} of the {x['of']} episodes of "
+                              f"{x['benchmark']} / {x['split']})" for x in table["excluded"])
+                  + "."]
     runs = [t["run"] for t in table["totals"]]
     lines += ["", "| bin (forward actions) | episodes | " + " | ".join(f"SR {r}" for r in runs)
               + " |", "|---|---|" + "---|" * len(runs)]

@@ -35,7 +35,8 @@ from tampnav_bench.analysis.runs import (
 )
 
 #: Runs drawn side by side in the reasoning heatmaps.
-MAX_HEATMAP_RUNS = 4
+HEATMAP_RUNS = 2
+"""Runs drawn side by side in the heatmaps by default (the paper's SFT-vs-RL pair)."""
 
 
 def invocation() -> str:
@@ -153,6 +154,30 @@ def _runs_section(rep: _Report, runs: Sequence[Run]) -> None:
     rep.add("")
 
 
+def _failures_section(rep: _Report, runs: Sequence[Run]) -> None:
+    """Episodes that ended with an error, per run and end reason, with one example each."""
+    rows = []
+    for r in runs:
+        by_reason: dict[str, list[str]] = {}
+        for x in r.records:
+            if x.get("error"):
+                by_reason.setdefault(str(x.get("end_reason")), []).append(str(x["error"]))
+        rows += [{"run": r.label, "end_reason": k, "episodes": len(v), "of": len(r.records),
+                  "example": v[0]} for k, v in sorted(by_reason.items())]
+    if not rows:
+        return
+    rep.add("## Failed episodes", "", "Episodes that ended with an error (a policy that "
+            "raised, hung or lost its backend). They stay in every metric as failures (SR 0, "
+            "their NE where a final position exists).", "",
+            "| run | end reason | episodes | of | example error |", "|---|---|---|---|---|")
+    for x in rows:
+        ex = x["example"].replace("|", "\\|")
+        ex = ex if len(ex) <= 200 else ex[:197] + "…"
+        rep.add(f"| {x['run']} | {x['end_reason']} | {x['episodes']} | {x['of']} | {ex} |")
+    rep.add("")
+    rep.table("failures", rows)
+
+
 def _main_section(rep: _Report, runs: Sequence[Run]) -> None:
     from tampnav_bench.analysis.tables import (
         detail_table_markdown,
@@ -199,7 +224,7 @@ def _depth_noise_section(rep: _Report, runs: Sequence[Run], n_resamples: int, se
 
 
 def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
-                       bandwidth: float | str) -> None:
+                       bandwidth: float | str, heatmap_runs: int = HEATMAP_RUNS) -> None:
     from tampnav_bench.analysis import reasoning, topology
 
     rr = [r for r in runs if reasoning.has_reasoning(r)]
@@ -227,10 +252,10 @@ def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
                "share of all decisions (black ticks)", rr,
                lambda p, c: reasoning.plot_shares(shares, p, c))
     rep.table("reasoning_shares", rows)
-    houses = reasoning.top_houses(rr, max_houses)
     bw = f"{bandwidth} m" if not isinstance(bandwidth, str) else bandwidth
-    shown = rr[:MAX_HEATMAP_RUNS]
-    more = (f" (first {MAX_HEATMAP_RUNS} of {len(rr)} runs with reasoning; "
+    shown = rr[:heatmap_runs]
+    houses = reasoning.top_houses(shown, max_houses)
+    more = (f" (the first {len(shown)} of {len(rr)} runs with reasoning, `--heatmap-runs`; "
             f"`tampnav-bench analyze reasoning` draws any others)" if len(rr) > len(shown) else "")
     rep.figure("reasoning_heatmaps", f"Gaussian KDE (bandwidth {bw}) of reasoning positions on "
                f"the {len(houses)} houses with the most reasoning steps; circles: reasoning "
@@ -290,6 +315,7 @@ def _intervention_section(rep: _Report, runs: Sequence[Run], n_resamples: int,
 def build_report(paths: Sequence[str | Path], out: str | Path, *,
                  labels: Sequence[str] | None = None, command: str | None = None,
                  n_resamples: int = 10_000, seed: int = 0, max_houses: int = 3,
+                 heatmap_runs: int = HEATMAP_RUNS,
                  bandwidth: float | str = 0.5, title: str | None = None) -> Path:
     """Write ``OUT/report.md`` (+ figures and tables) for the run folders; returns its path."""
     require("pandas", "tampnav-bench report")
@@ -310,6 +336,7 @@ def build_report(paths: Sequence[str | Path], out: str | Path, *,
     if runs:
         _runs_section(rep, runs)
         _main_section(rep, runs)
+        _failures_section(rep, runs)
         # The analyses use each distinct run once (a sweep's σ = 0 folder often repeats a run).
         dup = duplicates(runs)
         for i, j in dup.items():
@@ -323,7 +350,7 @@ def build_report(paths: Sequence[str | Path], out: str | Path, *,
             rep.notes.append(f"{len(distinct) - len(clean)} run(s) with depth noise σ > 0 "
                              f"appear only in the main table and the depth-noise section.")
         _depth_noise_section(rep, distinct, n_resamples, seed)
-        _reasoning_section(rep, clean, max_houses, bandwidth)
+        _reasoning_section(rep, clean, max_houses, bandwidth, heatmap_runs)
         _long_horizon_section(rep, clean, n_resamples, seed)
         _intervention_section(rep, clean, n_resamples, seed)
     if rep.notes:

@@ -30,6 +30,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")
     p.add_argument("--ci-seed", type=int, default=0, help="seed of the bootstrap")
     p.add_argument("--houses", type=int, default=3, help="houses in the reasoning heatmaps")
+    p.add_argument("--heatmap-runs", type=int, default=2,
+                   help="runs with reasoning drawn side by side in the heatmaps (the first N)")
     p.add_argument("--bandwidth", default="0.5",
                    help="KDE bandwidth in metres, or 'scott' (scipy's rule)")
     p.set_defaults(func=_report)
@@ -41,6 +43,6 @@ def _report(args: argparse.Namespace) -> int:
     bw = args.bandwidth if args.bandwidth == "scott" else float(args.bandwidth)
     md = build_report(args.runs, args.out, labels=args.label, command=invocation(),
                       n_resamples=args.resamples, seed=args.ci_seed, max_houses=args.houses,
-                      bandwidth=bw, title=args.title)
+                      heatmap_runs=args.heatmap_runs, bandwidth=bw, title=args.title)
     print(f"wrote {md} (figures in {md.parent / 'figures'}, tables in {md.parent / 'tables'})")
     return 0
