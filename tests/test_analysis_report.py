@@ -30,7 +30,7 @@ def _runs(tmp_path):
                   RunConfig(policy="tampnav", policy_kwargs={"reasoning": "auto"})),
         write_run(tmp_path / "dense", _records("dense"),
                   RunConfig(policy="tampnav", policy_kwargs={"reasoning": "dense"})),
-        write_run(tmp_path / "rxr", _records("none", 3),
+        write_run(tmp_path / "rxr", _records("none", 8),
                   RunConfig(policy="oracle", benchmark="rxr-proc-v1"), style="rxr"),
     ]
     return paths
@@ -54,8 +54,8 @@ def test_report_has_every_section(tmp_path, monkeypatch):
     assert md.count("Made by `tampnav-bench report") >= 6
     figs = sorted(p.name for p in (out / "figures").glob("*.png"))
     assert figs == ["depth_noise.png", "intervention.png", "long_horizon.png",
-                    "reasoning_aggregate.png", "reasoning_heatmaps.png", "reasoning_shares.png",
-                    "topology.png"]
+                    "long_horizon_2.png", "reasoning_aggregate.png", "reasoning_heatmaps.png",
+                    "reasoning_shares.png", "topology.png"]
     for f in figs:
         assert f"(figures/{f})" in md
     import pandas as pd
@@ -65,7 +65,10 @@ def test_report_has_every_section(tmp_path, monkeypatch):
         df = pd.read_parquet(out / "tables" / f"{name}.parquet")
         assert len(df) == len(pd.read_csv(out / "tables" / f"{name}.csv")) > 0
     eps = pd.read_parquet(out / "tables" / "episodes.parquet")
-    assert len(eps) == 12 * 4 + 3 and "m_success" in eps.columns
+    assert len(eps) == 12 * 4 + 8 and "m_success" in eps.columns
+    # Long-horizon: one table and plot per benchmark / split, R2R bars not under RxR curves.
+    assert "### r2r-proc-v1 / val_unseen" in md and "### rxr-proc-v1 / val_unseen" in md
+    assert len(pd.read_csv(out / "tables" / "long_horizon_sr_2.csv")) == 1
 
 
 def test_report_says_what_it_left_out(tmp_path):

@@ -143,6 +143,13 @@ def test_intervention_table(tmp_path):
     assert rows["fixed"]["dSR"] == pytest.approx(-100 * 2 / 6)
     md = intervention.format_markdown(t)
     assert "| auto | 25.0 | 83.3 |" in md and "−75.0%" in md
+    # Without a dense run, Δ is against auto and there is no call reduction.
+    t = intervention.intervention_table([r for r in runs if intervention.strategy(r) in
+                                         ("auto", "never")], n_resamples=200)
+    never = {r["strategy"]: r for r in t["rows"]}["never"]
+    assert t["reference"] == "auto" and never["dSR"] == pytest.approx(-100 * 2 / 6)
+    assert "call_reduction" not in never
+    assert "Δ against auto" in intervention.format_markdown(t)
     # A run made without --reasoning is known by the policy's resolved default.
     default = write_run(tmp_path / "default", [make_record("1")], RunConfig(policy="tampnav"))
     cfg = json.loads((default / "config.json").read_text())

@@ -4,10 +4,10 @@ Runs of the same policy that differ only in *when* it reasons (``--reasoning``: 
 every step, ``fixed`` every third step, ``auto`` the model decides, ``never``) are compared on
 the episodes they share. Per strategy: the CoT ratio (pooled: reasoning steps / decisions,
 over all shared episodes), the number of reasoning calls, SR (and NE, SPL), ΔSR against
-``dense`` with a paired bootstrap CI, and the relative reduction of reasoning calls against
-``dense``: 1 − calls(strategy) / calls(dense), the paper's "Auto reduces CoT calls by 73.7 %
-relative to Dense CoT". (That equals 1 − CoT ratio only when both take the same number of
-decisions.)
+``dense`` (against ``auto`` when there is no dense run) with a paired bootstrap CI, and the
+relative reduction of reasoning calls against ``dense``: 1 − calls(strategy) / calls(dense),
+the paper's "Auto reduces CoT calls by 73.7 % relative to Dense CoT". (That equals 1 − CoT
+ratio only when both take the same number of decisions.)
 """
 
 from __future__ import annotations
@@ -54,6 +54,8 @@ def intervention_table(runs: Sequence[Run], *, n_resamples: int = DEFAULT_RESAMP
     ids = common_ids(ordered)
     dense = next((r for r in ordered if strategy(r) == "dense"), None)
     dense_calls = _calls(dense, ids)[0] if dense is not None else None
+    # ΔSR is against dense (the paper's reference); without a dense run, against auto.
+    ref = dense or next((r for r in ordered if strategy(r) == "auto"), None)
     rows = []
     for r in ordered:
         calls, decs = _calls(r, ids)
@@ -69,14 +71,15 @@ def intervention_table(runs: Sequence[Run], *, n_resamples: int = DEFAULT_RESAMP
             "NE": float(np.mean(ne[np.isfinite(ne)])) if np.isfinite(ne).any() else math.nan,
             "SPL": 100 * float(np.mean(spl)) if len(ids) else math.nan,
         }
-        if dense is not None and r is not dense:
-            ci = paired_bootstrap_diff(dense.metric("success", ids), sr,
+        if ref is not None and r is not ref:
+            ci = paired_bootstrap_diff(ref.metric("success", ids), sr,
                                        n_resamples=n_resamples, seed=seed)
             row.update(dSR=100 * ci.delta, dSR_lo=100 * ci.lo, dSR_hi=100 * ci.hi)
+        if dense is not None and r is not dense:
             row["call_reduction"] = (100 * (1 - calls / dense_calls) if dense_calls
                                      else math.nan)
         rows.append(row)
-    return {"n_episodes": len(ids), "reference": "dense" if dense is not None else None,
+    return {"n_episodes": len(ids), "reference": None if ref is None else strategy(ref),
             "n_resamples": n_resamples, "seed": seed, "rows": rows}
 
 
@@ -87,11 +90,14 @@ def format_markdown(table: dict[str, Any]) -> str:
             return "–"
         return f"{v:+.{d}f}" if signed else f"{v:.{d}f}"
 
+    ref = table["reference"]
     lines = [f"{table['n_episodes']} episodes shared by all runs."
-             + (" Δ against Dense with a paired bootstrap 95% CI." if table["reference"]
-                else " (No dense run: no Δ or call reduction.)"), "",
-             "| strategy | CoT ratio (%) | SR (%) | ΔSR vs dense [95% CI] | reasoning calls "
-             "| calls vs dense | decisions/ep | NE (m) | SPL (%) |",
+             + (f" Δ against {ref} with a paired bootstrap 95% CI." if ref
+                else " (No dense or auto run: no Δ.)")
+             + ("" if ref == "dense" else " No dense run: no reduction of reasoning calls."),
+             "",
+             f"| strategy | CoT ratio (%) | SR (%) | ΔSR vs {ref or '–'} [95% CI] | reasoning "
+             "calls | calls vs dense | decisions/ep | NE (m) | SPL (%) |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in table["rows"]:
         dsr = "–" if "dSR" not in r else (f"{f(r['dSR'], signed=True)} "

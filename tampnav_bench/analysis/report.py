@@ -277,22 +277,35 @@ def _reasoning_section(rep: _Report, runs: Sequence[Run], max_houses: int,
 
 def _long_horizon_section(rep: _Report, runs: Sequence[Run], n_resamples: int,
                           seed: int) -> None:
+    """One table and plot per benchmark / split (bars count that split's episodes)."""
     from tampnav_bench.analysis import long_horizon
 
-    t = long_horizon.long_horizon_table(runs, n_resamples=n_resamples, seed=seed)
-    if not any(x["n"] for x in t["totals"]):
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for r in runs:
+        groups.setdefault((r.benchmark, r.split), []).append(r)
+    tables = {}
+    for key, g in groups.items():
+        t = long_horizon.long_horizon_table(g, n_resamples=n_resamples, seed=seed)
+        if any(x["n"] for x in t["totals"]):
+            tables[key] = (g, t)
+    if not tables:
         rep.skipped.append(f"Long-horizon: no episode with a reference path > "
                            f"{long_horizon.MIN_LENGTH} m in these runs.")
         return
-    rep.add("## Long-horizon episodes", "", long_horizon.format_markdown(t))
-    rep.figure("long_horizon", "Long-horizon episodes by reference length: episodes per bin "
-               "(bars) and SR per run (curves)", runs,
-               lambda p, c: long_horizon.plot(t, p, c))
-    rep.table("long_horizon_bins", [{"bin": b["bin"], "count": b["count"],
-                                     **{f"SR {k}": v for k, v in b["sr"].items()},
-                                     **{f"n {k}": v for k, v in b["n"].items()}}
-                                    for b in t["bins"]])
-    rep.table("long_horizon_sr", t["totals"])
+    rep.add("## Long-horizon episodes", "")
+    for k, ((bench, split), (g, t)) in enumerate(tables.items()):
+        suffix = "" if k == 0 else f"_{k + 1}"
+        if len(tables) > 1:
+            rep.add(f"### {bench} / {split}", "")
+        rep.add(long_horizon.format_markdown(t))
+        rep.figure(f"long_horizon{suffix}", f"Long-horizon episodes of {bench} / {split} by "
+                   "reference length: episodes per bin (bars) and SR per run (curves)", g,
+                   lambda p, c, t=t: long_horizon.plot(t, p, c))
+        rep.table(f"long_horizon_bins{suffix}", [
+            {"bin": b["bin"], "count": b["count"],
+             **{f"SR {lab}": v for lab, v in b["sr"].items()},
+             **{f"n {lab}": v for lab, v in b["n"].items()}} for b in t["bins"]])
+        rep.table(f"long_horizon_sr{suffix}", t["totals"])
 
 
 def _intervention_section(rep: _Report, runs: Sequence[Run], n_resamples: int,

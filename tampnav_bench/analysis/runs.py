@@ -229,16 +229,24 @@ def auto_labels(runs: Sequence[Run], exclude: Sequence[str] = ()) -> list[str]:
 
     ``oracle`` / ``random`` when only the policy differs; ``oracle σ=0.1`` in a depth-noise sweep;
     ``tampnav reasoning=auto``; ``full`` / ``sample=100`` when the episode sets differ;
-    duplicates get the folder name appended. ``exclude`` names fields never to mention.
+    benchmark and split only when the labels need them to differ; duplicates get the folder
+    name appended. ``exclude`` names fields never to mention.
     """
     if len(runs) == 1:
         return [runs[0].path.name]
-    diff = differing_fields(runs, exclude)
-    if diff and "policy" not in diff:
-        diff = ["policy", *diff]  # always say which policy
     suffix = _unique_suffixes([r.path for r in runs])
-    labels = [" ".join(_field_words(result_fields(r), diff)) or suf
-              for r, suf in zip(runs, suffix)]
+
+    def words(skip: Sequence[str]) -> list[str]:
+        diff = differing_fields(runs, skip)
+        if diff and "policy" not in diff:
+            diff = ["policy", *diff]  # always say which policy
+        return [" ".join(_field_words(result_fields(r), diff)) or suf
+                for r, suf in zip(runs, suffix)]
+
+    # Reports show benchmark and split in their own column: name them only when needed.
+    labels = words((*exclude, "benchmark", "split"))
+    if len(set(labels)) < len(labels):
+        labels = words(exclude)
     counts: dict[str, int] = {}
     for lab in labels:
         counts[lab] = counts.get(lab, 0) + 1
