@@ -24,6 +24,12 @@ tampnav-bench depth-noise --sigma 0 0.05 0.1 0.2 --policy tampnav --reasoning au
   --split val_unseen --sample 300 $W --out $R/depth-noise-tampnav-sample300
 tampnav-bench run --policy tampnav --reasoning never --split val_unseen --sample 300 $W \
   --out $R/tampnav-never-sample300
+# σ = 0.2 on the full split. Its σ = 0 run is the full auto run above (same config, seed and
+# episodes): copied in, the sweep reuses it (the harness checks the config matches).
+mkdir -p $R/depth-noise-tampnav-full
+[ -e $R/depth-noise-tampnav-full/sigma_0 ] || cp -r $R/tampnav-auto $R/depth-noise-tampnav-full/sigma_0
+tampnav-bench depth-noise --sigma 0 0.2 --policy tampnav --reasoning auto --split val_unseen $W \
+  --out $R/depth-noise-tampnav-full
 # RxR-style (rxr-proc-v1 val_unseen) samples for the RxR columns of the main table.
 for p in oracle blind tampnav; do
   tampnav-bench run --policy $p --benchmark rxr-proc-v1 --split val_unseen --sample 200 $W \
@@ -33,6 +39,7 @@ done
 tampnav-bench report $R/tampnav-auto $R/tampnav-fixed $R/tampnav-dense $R/oracle $R/random \
   $R/blind $R/forward-sample100 $R/oracle-atomic-sample100 $R/tampnav-never-sample300 \
   $R/depth-noise-oracle-sample100/sigma_* $R/depth-noise-tampnav-sample300/sigma_* \
+  $R/depth-noise-tampnav-full/sigma_0.2 \
   $X/oracle-sample200 $X/blind-sample200 $X/tampnav-sample200 \
   --title "tampnav-bench: proc-v1 val_unseen" --out reports/proc-v1-val_unseen
 
