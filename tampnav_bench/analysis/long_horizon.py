@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from tampnav_bench.analysis.runs import Run, common_ids
+from tampnav_bench.analysis.runs import Run, by_split, common_ids
 from tampnav_bench.analysis.stats import bootstrap_mean_ci
 
 FORWARD_STEP = 0.25
@@ -65,21 +65,20 @@ def long_horizon_table(runs: Sequence[Run], *, n_resamples: int = 10_000,
                        seed: int = 0) -> dict[str, Any]:
     """Per bin: episode count and each run's SR; per run: long-horizon SR with a 95% CI."""
     labels = bin_labels()
-    groups: dict[tuple[str, str], list[Run]] = {}
-    for r in runs:
-        groups.setdefault((r.benchmark, r.split), []).append(r)
+    groups = by_split(runs)
     # Within a benchmark / split, runs are compared on the largest run's episodes; a run on
     # a subset of them (a --sample run next to full-split runs) would shrink everyone's
     # sample to its own, so it is left out here and listed in "excluded".
     excluded = []
-    for k, g in list(groups.items()):
+    for k, g in groups.items():
         largest = set(max(g, key=lambda r: len(r.episode_ids)).episode_ids)
-        keep = [r for r in g if largest <= set(r.episode_ids)]
+        covers = [largest <= set(r.episode_ids) for r in g]
         excluded += [{"run": r.label, "n_all": len(r.records), "benchmark": k[0],
                       "split": k[1], "covers": len(largest & set(r.episode_ids)),
-                      "of": len(largest)} for r in g if r not in keep]
-        groups[k] = keep
-    runs = [r for r in runs if r in groups[(r.benchmark, r.split)]]
+                      "of": len(largest)} for r, c in zip(g, covers) if not c]
+        groups[k] = [r for r, c in zip(g, covers) if c]
+    kept = {id(r) for g in groups.values() for r in g}
+    runs = [r for r in runs if id(r) in kept]
     shared = {k: set(common_ids(g)) for k, g in groups.items()}
     per_run_ids = []
     for r in runs:

@@ -28,13 +28,13 @@ from typing import Any
 from tampnav_bench.analysis._extras import require
 from tampnav_bench.analysis.runs import (
     Run,
+    by_split,
     duplicates,
     field_value,
     groups_differing_only_in,
     load_runs,
 )
 
-#: Runs drawn side by side in the reasoning heatmaps.
 HEATMAP_RUNS = 2
 """Runs drawn side by side in the heatmaps by default (the paper's SFT-vs-RL pair)."""
 
@@ -280,11 +280,8 @@ def _long_horizon_section(rep: _Report, runs: Sequence[Run], n_resamples: int,
     """One table and plot per benchmark / split (bars count that split's episodes)."""
     from tampnav_bench.analysis import long_horizon
 
-    groups: dict[tuple[str, str], list[Run]] = {}
-    for r in runs:
-        groups.setdefault((r.benchmark, r.split), []).append(r)
     tables = {}
-    for key, g in groups.items():
+    for key, g in by_split(runs).items():
         t = long_horizon.long_horizon_table(g, n_resamples=n_resamples, seed=seed)
         if any(x["n"] for x in t["totals"]):
             tables[key] = (g, t)

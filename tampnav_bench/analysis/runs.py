@@ -306,6 +306,14 @@ def field_value(run: Run, key: str, default: Any = None) -> Any:
     return result_fields(run).get(key, default)
 
 
+def by_split(runs: Sequence[Run]) -> dict[tuple[str, str], list[Run]]:
+    """Runs grouped by (benchmark, split), groups and runs in their first-seen order."""
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for r in runs:
+        groups.setdefault((r.benchmark, r.split), []).append(r)
+    return groups
+
+
 def common_ids(runs: Sequence[Run]) -> list[str]:
     """Episode ids present in every run, in the first run's order."""
     if not runs:
