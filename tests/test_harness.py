@@ -1,5 +1,6 @@
 import hashlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -104,6 +105,15 @@ def test_run_writes_config_records_and_summary(bench_dir, tmp_path):
         assert key in rec
     traj = np.array(rec["trajectory"])
     assert np.all(np.linalg.norm(np.diff(traj, axis=0), axis=1) <= 0.25 + 1e-6)
+    # nDTW = exp(-DTW(P, R) / (|R| · 3)) with R the recorded reference = the stored _gt
+    # locations (mapped to MuJoCo), never resampled again.
+    from tampnav_bench.metrics.dtw import dtw
+    from tampnav_bench.metrics.geometry import drop_consecutive_duplicates
+
+    for r in recs.values():
+        ref, p = np.array(r["reference"]), drop_consecutive_duplicates(np.array(r["trajectory"]))
+        assert r["metrics"]["ndtw"] == pytest.approx(
+            math.exp(-dtw(p, ref) / (len(ref) * 3.0)), abs=2e-4)  # records round to 0.1 mm
     d = rec["decisions"][0]
     assert {"view", "pixel", "target", "reasoned", "reasoning", "collisions", "pose"} <= set(d)
     assert summary["metrics"]["n_episodes"] == 8 and summary["metrics"]["n_failed"] == 0

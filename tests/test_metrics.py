@@ -165,7 +165,8 @@ def test_ndtw_identical_paths_is_one():
     ref = np.array([[0, 0, 0], [4, 0, 0], [4, 3, 0.5]], dtype=float)
     traj = densify(ref)
     traj = np.repeat(traj, 2, axis=0)  # consecutive duplicates are dropped first
-    row = compute_all(make(traj, reference=ref, goal=ref[-1]), names=["ndtw", "ndtw_fastdtw"])
+    inp = make(traj, reference=densify(ref), goal=ref[-1])
+    row = compute_all(inp, names=["ndtw", "ndtw_fastdtw"])
     assert row == {"ndtw": 1.0, "ndtw_fastdtw": 1.0}
 
 
@@ -177,6 +178,18 @@ def test_ndtw_parallel_offset_by_hand(offset):
     inp = make(line(0.0, 10.0, y=offset), goal=(10.0, 0.0, 0.0))
     assert dtw(inp.trajectory, densify(inp.reference_path)) == pytest.approx(41 * offset)
     assert compute_all(inp, names=["ndtw"])["ndtw"] == pytest.approx(math.exp(-offset / 3.0))
+
+
+def test_ndtw_uses_the_reference_as_stored():
+    # VLN-CE compares with the _gt locations exactly as stored: a reference that is not
+    # 0.25 m-spaced (here 3 points over 10 m) must not be resampled, so |R| = 3.
+    ref = np.array([[0, 0, 0], [5, 0, 0], [10, 0, 0]], dtype=float)
+    traj = line(0.0, 10.0, y=0.5)
+    inp = make(traj, reference=ref)
+    expected = math.exp(-dtw(traj, ref) / (len(ref) * 3.0))
+    assert compute_all(inp, names=["ndtw"])["ndtw"] == pytest.approx(expected, rel=1e-12)
+    resampled = math.exp(-dtw(traj, densify(ref)) / (len(densify(ref)) * 3.0))
+    assert abs(expected - resampled) > 1e-3  # the pin would catch a second densification
 
 
 def test_ndtw_decreases_with_offset():

@@ -22,7 +22,6 @@ from tampnav_bench.metrics.geometry import (
     STEP_LENGTH,
     FloatArray,
     as_points,
-    densify,
     drop_consecutive_duplicates,
     path_length,
     subdivide,
@@ -41,7 +40,8 @@ class MetricInput:
     """Everything the metrics need about one finished episode (world frame, z up, metres).
 
     ``trajectory`` holds the executed positions (N×3, start first, sampled at ≤ 0.25 m),
-    ``reference_path`` the expert path (M×3, start → goal), ``goal`` the goal position (3,).
+    ``reference_path`` the reference nDTW compares with, used as given (M×3, start → goal:
+    VLN-CE's ``_gt`` locations, or the reference path densified once), ``goal`` the goal (3,).
     ``decisions`` counts high-level actions including STOP, ``atomic_steps`` their
     atomic-action equivalents, ``reasoned`` says per decision whether the agent reasoned
     (chain of thought) before it. ``d0`` is the geodesic start → goal distance measured at
@@ -158,17 +158,20 @@ def spl(inp: MetricInput) -> float:
 
 
 def _ndtw(inp: MetricInput, dtw_fn: Callable[[ArrayLike, ArrayLike], float]) -> float:
-    """exp(−DTW(P, R) / (|R| · 3.0)) with P de-duplicated and R densified to 0.25 m."""
+    """exp(−DTW(P, R) / (|R| · 3.0)) with P de-duplicated and R exactly as given."""
     agent = drop_consecutive_duplicates(inp.trajectory)
-    ref = densify(inp.reference_path, STEP_LENGTH)
+    ref = inp.reference_path
     return math.exp(-dtw_fn(agent, ref) / (len(ref) * SUCCESS_DISTANCE))
 
 
 def ndtw(inp: MetricInput) -> float:
     """Normalised DTW, exact (VLN-CE's formula; exact DTW as InternNav uses).
 
-    P is the trajectory with consecutive duplicate points dropped; R is the reference path
-    resampled by :func:`densify` (start, one point per 0.25 m, end); ``|R|`` is its length.
+    P is the trajectory with consecutive duplicate points dropped; R is ``reference_path``
+    exactly as given and ``|R|`` its number of points. VLN-CE compares with the ``_gt``
+    ``locations`` as stored (start plus one point per 0.25 m expert step), so the caller passes
+    those, or, where a split has no ``_gt`` file, the reference path densified once
+    (:func:`densify`). v1 densified R a second time here, which moved nDTW by up to 0.01.
     """
     return _ndtw(inp, dtw)
 
@@ -227,10 +230,10 @@ register(Metric("success", "success-v1", success))
 register(Metric("oracle_success", "oracle_success-v1", oracle_success))
 register(Metric("spl", "spl-v1", spl))
 register(Metric("pl", "pl-v1", path_length_metric))
-register(Metric("ndtw", "ndtw-v1-exact", ndtw))
-register(Metric("ndtw_fastdtw", "ndtw-v1-fastdtw-r1-compiled", ndtw_fastdtw))
-register(Metric("sdtw", "sdtw-v1-exact", sdtw))
-register(Metric("sdtw_fastdtw", "sdtw-v1-fastdtw-r1-compiled", sdtw_fastdtw))
+register(Metric("ndtw", "ndtw-v2-exact", ndtw))
+register(Metric("ndtw_fastdtw", "ndtw-v2-fastdtw-r1-compiled", ndtw_fastdtw))
+register(Metric("sdtw", "sdtw-v2-exact", sdtw))
+register(Metric("sdtw_fastdtw", "sdtw-v2-fastdtw-r1-compiled", sdtw_fastdtw))
 register(Metric("steps", "steps-v1", steps))
 register(Metric("atomic_steps", "atomic_steps-v1", atomic_steps))
 register(Metric("collisions", "collisions-v1", collisions))
