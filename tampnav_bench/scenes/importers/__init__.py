@@ -1,0 +1,1 @@
+"""Importers of real indoor scenes (meshes, Habitat navmeshes, semantic annotations)."""
