@@ -47,7 +47,7 @@ def _tile(polys, verts, *, link_size=12, offmesh=()):
         for a, b, c in tris:
             flags = 0
             for j, (u, v) in enumerate(((a, b), (b, c), (c, a))):
-                if (v - u) % n == 1 or (u - v) % n == n - 1 and {u, v} == {0, n - 1}:
+                if abs(u - v) == 1 or {u, v} == {0, n - 1}:
                     flags |= 1 << (2 * j)
             dtris += struct.pack("<BBBB", a, b, c, flags)
         tri_base += len(tris)
@@ -103,6 +103,27 @@ def test_synthetic_topdown_matches_geometry():
     assert not topdown_view(nm, 0.25, 0.8).any()  # more than eps = 0.5 above the floor
 
 
+def test_two_storeys_with_stairs():
+    """Floors 4 × 4 m at y = 0 and y = 3 joined by 0.3 m stair treads: two levels."""
+    verts, polys = [], []
+
+    def rect(x0, z0, x1, z1, y):
+        polys.append(list(range(len(verts), len(verts) + 4)))
+        verts.extend([[x0, y, z0], [x0, y, z1], [x1, y, z1], [x1, y, z0]])
+
+    rect(0, 0, 4, 4, 0.0)
+    rect(0, 0, 4, 4, 3.0)
+    for k in range(1, 10):  # treads beside the floors, x ∈ [4, 5]
+        rect(4, 0.3 * (k - 1), 5, 0.3 * k, 0.3 * k)
+    nm = parse_navmesh(_navmesh_set(_tile(polys, verts)), "house.navmesh")
+    assert floor_levels(nm) == [pytest.approx(0.0), pytest.approx(3.0)]
+    for y in (0.0, 3.0):
+        nav = navmap_from_navmesh(nm, y, AgentSpec())
+        area = nav.free.sum() * nav.cell**2
+        # the floor plus the treads within 0.5 m of it (one at 0.3 m; 2.7 m for the top)
+        assert area == pytest.approx(16.0 + 0.3, abs=0.15)
+
+
 # ------------------------------------------------------------------ real files
 
 
@@ -146,6 +167,12 @@ def test_apartment_levels_area_and_navmap():
     assert nav.navigable.sum() == nav.free.sum()
     wide = navmap_from_navmesh(nm, levels[0], AgentSpec(radius=0.25))
     assert wide.navigable.sum() < 0.9 * nav.navigable.sum()
+    ys, xs = np.nonzero(nav.components == np.argmax(sizes) + 1)
+    a = nav.cell_to_world(ys[np.argmin(xs + ys)], xs[np.argmin(xs + ys)])
+    b = nav.cell_to_world(ys[np.argmax(xs + ys)], xs[np.argmax(xs + ys)])
+    geo = nav.geodesic(a, b)
+    assert np.linalg.norm(b - a) > 5.0
+    assert np.linalg.norm(b - a) <= geo < 3 * np.linalg.norm(b - a)
     with pytest.raises(SceneError, match="no walkable polygon"):
         navmap_from_navmesh(nm, levels[0] + 5.0, AgentSpec())
 

@@ -335,12 +335,17 @@ def _nearest_point(nm: NavMesh, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray
     best = np.full(len(pts), np.inf, dtype=f32)
     closest = np.full(pts.shape, np.nan, dtype=f32)
     climb = f32(nm.walkable_climb)
+    order = np.argsort(pts[:, 0], kind="stable")
+    xs = pts[order, 0]
     for k, idx in enumerate(nm.polygons):
         pv = nm.vertices[idx].astype(f32)
         tris = nm.detail[k].astype(f32)
         allv = np.vstack([pv, tris.reshape(-1, 3)])
         lo, hi = allv.min(axis=0), allv.max(axis=0)
-        cand = np.flatnonzero(np.all((pts + ext >= lo) & (pts - ext <= hi), axis=1))
+        a, b = np.searchsorted(xs, lo[0] - ext[0]), np.searchsorted(xs, hi[0] + ext[0], "right")
+        near = np.sort(order[a:b])  # ascending, so ties go to the same query order
+        box = np.all((pts[near] + ext >= lo) & (pts[near] - ext <= hi), axis=1)
+        cand = near[box]
         if not len(cand):
             continue
         p = pts[cand]
