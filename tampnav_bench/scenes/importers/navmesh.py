@@ -335,17 +335,19 @@ def _nearest_point(nm: NavMesh, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray
     best = np.full(len(pts), np.inf, dtype=f32)
     closest = np.full(pts.shape, np.nan, dtype=f32)
     climb = f32(nm.walkable_climb)
-    order = np.argsort(pts[:, 0], kind="stable")
-    xs = pts[order, 0]
+    buckets = _Buckets(pts)
     for k, idx in enumerate(nm.polygons):
         pv = nm.vertices[idx].astype(f32)
         tris = nm.detail[k].astype(f32)
         allv = np.vstack([pv, tris.reshape(-1, 3)])
         lo, hi = allv.min(axis=0), allv.max(axis=0)
-        a, b = np.searchsorted(xs, lo[0] - ext[0]), np.searchsorted(xs, hi[0] + ext[0], "right")
-        near = np.sort(order[a:b])  # ascending, so ties go to the same query order
-        box = np.all((pts[near] + ext >= lo) & (pts[near] - ext <= hi), axis=1)
-        cand = near[box]
+        near = buckets.near(lo - ext, hi + ext)
+        q = pts[near]
+        box = np.all((q + ext >= lo) & (q - ext <= hi), axis=1)
+        # Skip queries this polygon cannot improve: a lower bound of both distances below.
+        gap = np.maximum(np.maximum(lo - q, q - hi), f32(0))
+        gap[:, 1] = np.maximum(gap[:, 1] - climb, f32(0))
+        cand = near[box & (np.einsum("ij,ij->i", gap, gap) < best[near])]
         if not len(cand):
             continue
         p = pts[cand]
@@ -366,6 +368,33 @@ def _nearest_point(nm: NavMesh, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray
         best[cand[win]] = d[win]
         closest[cand[win]] = c[win]
     return closest, np.isfinite(best)
+
+
+class _Buckets:
+    """Query points bucketed on a 1 m x-z grid, to find those near a box quickly."""
+
+    SIZE = 1.0
+
+    def __init__(self, pts: np.ndarray) -> None:
+        self.lo = pts[:, [0, 2]].min(axis=0) if len(pts) else np.zeros(2)
+        k = np.floor((pts[:, [0, 2]] - self.lo) / self.SIZE).astype(np.int64)
+        self.nz = int(k[:, 1].max()) + 1 if len(pts) else 1
+        key = k[:, 0] * self.nz + k[:, 1]
+        self.order = np.argsort(key, kind="stable")
+        self.keys = key[self.order]
+        self.nx = int(k[:, 0].max()) + 1 if len(pts) else 0
+
+    def near(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Ascending indices of the points in the buckets overlapping x-z box [lo, hi]."""
+        a = np.floor((np.array([lo[0], lo[2]]) - self.lo) / self.SIZE).astype(int)
+        b = np.floor((np.array([hi[0], hi[2]]) - self.lo) / self.SIZE).astype(int)
+        a, b = np.maximum(a, 0), np.minimum(b, [self.nx - 1, self.nz - 1])
+        parts = [
+            self.order[np.searchsorted(self.keys, ix * self.nz + a[1]) :
+                       np.searchsorted(self.keys, ix * self.nz + b[1], "right")]
+            for ix in range(a[0], b[0] + 1)
+        ] if b[1] >= a[1] else []
+        return np.sort(np.concatenate(parts)) if parts else np.empty(0, dtype=np.int64)
 
 
 def _point_in_polygon(p: np.ndarray, poly: np.ndarray) -> np.ndarray:
