@@ -9,6 +9,7 @@ import trimesh
 
 from tampnav_bench.errors import SceneError
 from tampnav_bench.scenes.importers.semantics import (
+    _srgb_to_linear8,
     read_hm3d_semantics,
     read_hm3d_txt,
     read_house,
@@ -151,7 +152,7 @@ def test_hm3d_txt_and_glb(tmp_path):
     glb = tmp_path / "s.semantic.glb"
     _colored_glb(glb, [(255, 0, 0), (0, 255, 0), (0, 0, 255), (0, 255, 0), (9, 9, 9)])
     sem = read_semantics(txt, glb)
-    assert sem.dataset == "hm3d" and sem.up == "y"
+    assert sem.dataset == "hm3d" and sem.up == "y" and sem.color_space == "srgb"
     assert [r.id for r in sem.regions] == [0, 1]
     assert [i.id for i in sem.instances] == [0, 1, 2, 3]
     unknown, chair, table, lamp = sem.instances
@@ -165,6 +166,19 @@ def test_hm3d_txt_and_glb(tmp_path):
     assert np.all(np.isin(sem.face_instance, [0, 1, 2, 3]))
     assert len(lamp.faces) == 12 and lamp.color == (0, 0, 255)
     assert np.bincount(sem.face_instance).tolist() == [12, 12, 24, 12]
+
+
+def test_hm3d_linear_vertex_colours(tmp_path):
+    """glTF colours are linear: the GLB holds the hex (sRGB) colours converted, as Habitat's."""
+    txt = tmp_path / "s.semantic.txt"
+    txt.write_text(TXT + '4,1A0B05,"dark rug",1\n')
+    lin = _srgb_to_linear8(np.array([[255, 0, 0], [0, 255, 0], [0x1A, 0x0B, 0x05]]))
+    assert lin[2].tolist() == [3, 1, 0]  # far from its sRGB value
+    glb = tmp_path / "s.semantic.glb"
+    _colored_glb(glb, [tuple(c) for c in lin.tolist()])
+    sem = read_hm3d_semantics(txt, glb)
+    assert sem.color_space == "linear"
+    assert np.bincount(sem.face_instance, minlength=5).tolist() == [0, 12, 12, 0, 12]
 
 
 @pytest.mark.parametrize(

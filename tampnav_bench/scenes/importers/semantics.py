@@ -30,7 +30,10 @@ HM3D: ``ID.semantic.txt`` is a header line containing ``HM3D Semantic Annotation
 line per instance ``id,HEXCOLOR,"category name",region_id`` (the name may hold commas, so the
 quotes delimit it); ``ID.semantic.glb`` colours each vertex with its instance's colour (y up).
 Instance 0 is ``Unknown`` (as in habitat-sim); vertices whose colour no line names belong to
-it. A face belongs to the instance most of its three vertices belong to (ties: the first).
+it. glTF vertex colours are linear while the hex colours are sRGB (habitat-sim converts the
+mesh's colours to sRGB before matching), so both readings are tried (see
+:func:`_instances_by_color`). A face belongs to the instance most of its three vertices
+belong to (ties: the first).
 """
 
 from __future__ import annotations
@@ -39,10 +42,14 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from tampnav_bench.errors import SceneError
+
+if TYPE_CHECKING:
+    import trimesh
 
 #: Matterport's region label letters (``data_organization.md``, habitat-sim's mp3d reader).
 MP3D_REGION_LABELS = {
@@ -119,6 +126,8 @@ class SceneSemantics:
     up: str
     """The semantic mesh's up axis: ``"z"`` (MP3D PLY) or ``"y"`` (HM3D GLB)."""
     sources: tuple[str, ...] = ()
+    color_space: str = ""
+    """HM3D: how the GLB's vertex colours matched the hex colours, ``srgb`` or ``linear``."""
 
     def instance(self, instance_id: int) -> Instance:
         """The instance with this id (KeyError if none)."""
@@ -322,12 +331,7 @@ def read_hm3d_semantics(
     """HM3D instances from ``ID.semantic.txt`` and vertex ownership from ``ID.semantic.glb``."""
     records = read_hm3d_txt(txt)
     vertices, faces, colors = _read_colored_glb(Path(glb))
-    key = (colors[:, 0].astype(np.int64) << 16) | (colors[:, 1] << 8) | colors[:, 2]
-    by_color: dict[int, int] = {}
-    for iid, (r, g, b), _name, _reg in records:
-        by_color.setdefault((r << 16) | (g << 8) | b, iid)
-    ukeys, inv = np.unique(key, return_inverse=True)
-    vert_inst = np.array([by_color.get(int(k), 0) for k in ukeys], dtype=np.int64)[inv]
+    vert_inst, space = _instances_by_color(colors, records)
     tri = vert_inst[faces]
     face_inst = np.where(tri[:, 1] == tri[:, 2], tri[:, 1], tri[:, 0])
     faces_of, _ = _membership(face_inst, faces)
@@ -344,7 +348,44 @@ def read_hm3d_semantics(
             regions.add(reg)
     regs = tuple(Region(r, "") for r in sorted(regions))
     return SceneSemantics("hm3d", tuple(instances), regs, vertices, faces, face_inst, "y",
-                          (str(txt), str(glb)))
+                          (str(txt), str(glb)), space)
+
+
+def _srgb_to_linear8(rgb: np.ndarray) -> np.ndarray:
+    """8-bit sRGB → the 8-bit linear value a glTF ``COLOR_0`` holds for it (rounded)."""
+    c = np.asarray(rgb, dtype=np.float64) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(lin * 255.0).astype(np.int64)
+
+
+def _instances_by_color(
+    colors: np.ndarray, records: list[tuple[int, tuple[int, int, int], str, int]]
+) -> tuple[np.ndarray, str]:
+    """Instance id of each vertex colour (0 if unnamed) and the colour space that matched.
+
+    The hex colours of ``.semantic.txt`` are sRGB; glTF vertex colours are linear, and
+    habitat-sim converts them to sRGB before matching. The file's colours are matched both as
+    sRGB and as the linear values of the hex colours; whichever names more vertices wins
+    (dark linear colours may collide; the lower id wins there).
+    """
+    def packed(c: np.ndarray) -> np.ndarray:
+        return (c[:, 0] << 16) | (c[:, 1] << 8) | c[:, 2]
+
+    ukeys, inv = np.unique(packed(colors.astype(np.int64)), return_inverse=True)
+    counts = np.bincount(inv, minlength=len(ukeys))
+    hexes = np.array([r[1] for r in records], dtype=np.int64).reshape(-1, 3)
+    ids = [r[0] for r in records]
+    best: tuple[int, str, np.ndarray] | None = None
+    for space, table in (("srgb", hexes), ("linear", _srgb_to_linear8(hexes))):
+        lookup: dict[int, int] = {}
+        for key, iid in zip(packed(table).tolist(), ids, strict=True):
+            lookup.setdefault(key, iid)
+        per_key = np.array([lookup.get(int(k), 0) for k in ukeys], dtype=np.int64)
+        named = int(counts[[int(k) in lookup for k in ukeys]].sum()) if len(ukeys) else 0
+        if best is None or named > best[0]:
+            best = (named, space, per_key)
+    assert best is not None
+    return best[2][inv], best[1]
 
 
 def _read_colored_glb(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -354,15 +395,40 @@ def _read_colored_glb(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not path.exists():
         raise SceneError(f"{path}: semantic GLB not found")
     try:
-        mesh = trimesh.load(path, process=False, force="mesh")
+        scene = trimesh.load(path, process=False, force="scene")
     except Exception as exc:  # trimesh raises many types on corrupted files
         raise SceneError(f"{path}: cannot read GLB ({type(exc).__name__}: {exc})") from exc
-    visual = getattr(mesh, "visual", None)
-    if visual is None or getattr(visual, "kind", None) != "vertex":
-        raise SceneError(f"{path}: semantic GLB has no per-vertex colours")
-    colors = np.asarray(visual.vertex_colors)[:, :3].astype(np.int64)
-    return (np.asarray(mesh.vertices, dtype=np.float64),
-            np.asarray(mesh.faces, dtype=np.int64), colors)
+    verts, faces, colors = [], [], []
+    base = 0
+    for node in scene.graph.nodes_geometry:
+        transform, name = scene.graph[node]
+        geom = scene.geometry[name]
+        if not isinstance(geom, trimesh.Trimesh) or not len(geom.faces):
+            continue
+        col = _vertex_colors(geom)
+        if col is None:
+            raise SceneError(f"{path}: semantic GLB has no per-vertex colours (mesh {name!r})")
+        verts.append(trimesh.transform_points(np.asarray(geom.vertices, dtype=np.float64),
+                                              transform))
+        faces.append(np.asarray(geom.faces, dtype=np.int64) + base)
+        colors.append(col)
+        base += len(geom.vertices)
+    if not verts:
+        raise SceneError(f"{path}: semantic GLB has no triangle meshes")
+    return np.vstack(verts), np.vstack(faces), np.vstack(colors)
+
+
+def _vertex_colors(geom: trimesh.Trimesh) -> np.ndarray | None:
+    """(V, 3) int64 RGB of a mesh's ``COLOR_0`` (also when it has a texture), or None."""
+    from trimesh.visual.color import to_rgba
+
+    visual = geom.visual
+    if getattr(visual, "kind", None) == "vertex":
+        return np.asarray(visual.vertex_colors)[:, :3].astype(np.int64)
+    extra = getattr(visual, "vertex_attributes", {}).get("color")
+    if extra is not None and len(extra) == len(geom.vertices):
+        return np.asarray(to_rgba(np.asarray(extra)))[:, :3].astype(np.int64)
+    return None
 
 
 # --------------------------------------------------------------------------- shared
