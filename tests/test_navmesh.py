@@ -28,7 +28,7 @@ needs_data = pytest.mark.skipif(not VAN_GOGH.exists(), reason="../shared/data no
 # ------------------------------------------------------------------ a writer, from Detour's docs
 
 
-def _tile(polys, verts, *, link_size=12, offmesh=()):
+def _tile(polys, verts, *, link_size=12, offmesh=(), flags=1):
     """Tile data: ground polygons (index lists) over verts, then off-mesh polys (2 verts)."""
     verts = np.asarray(verts, dtype="<f4")
     n_ground = len(polys)
@@ -37,7 +37,8 @@ def _tile(polys, verts, *, link_size=12, offmesh=()):
     for k, p in enumerate(all_polys):
         vs = list(p) + [0] * (6 - len(p))
         typ = 1 if k >= n_ground else 0
-        poly_bytes += struct.pack("<I6H6HHBB", 0xFFFFFFFF, *vs, *([0] * 6), 1, len(p), typ << 6)
+        poly_bytes += struct.pack("<I6H6HHBB", 0xFFFFFFFF, *vs, *([0] * 6), flags, len(p),
+                                  typ << 6)
     dmesh, dtris = b"", b""
     tri_base = 0
     for p in polys:  # fan, no extra detail vertices; boundary flags on outer edges
@@ -91,6 +92,11 @@ def test_synthetic_tile_roundtrip(link_size, version):
     assert mask.sum() == 400
     assert not navigable_mask(nm, 0.0, (0.05, 0.05), 0.1, (20, 20)).any()
     assert not navigable_mask(nm, 1.0, (0.05, -1.95), 0.1, (20, 20)).any()  # wrong floor
+
+
+def test_no_walkable_polygon():
+    with pytest.raises(SceneError, match="square.navmesh: no walkable ground polygon"):
+        parse_navmesh(_navmesh_set(_tile([[0, 3, 2, 1]], SQUARE, flags=0)), "square.navmesh")
 
 
 def test_synthetic_topdown_matches_geometry():

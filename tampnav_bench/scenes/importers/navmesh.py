@@ -246,6 +246,8 @@ def _assemble(tiles: list[dict], name: str) -> NavMesh:
             edges.append(flags)
         verts.append(tv)
         base += len(tv)
+    if not polygons:
+        raise SceneError(f"{name}: no walkable ground polygon (none has flag {POLYFLAGS_WALK})")
     walk = np.array([t["walkable"] for t in tiles], dtype=np.float64).max(axis=0)
     return NavMesh(
         vertices=np.vstack(verts),
