@@ -336,10 +336,10 @@ BAD_FIELDS = [
     (_set(["start_rotation"], [0.0, 0.0, 1.0]), "'start_rotation'", "4 finite numbers"),
     (_set(["start_rotation"], [0.0, 0.0, 0.0, 1.01]), "'start_rotation'", "unit quaternion"),
     (_set(["start_rotation"], [0.3826834, 0.0, 0.0, 0.9238795]), "'start_rotation'", "planar"),
-    (_set(["goals"], []), "'goals'", "non-empty"),
+    (_set(["goals"], []), "'goals'", "test-split episodes have neither"),
     (_set(["goals", 0, "position"], [1.0, 2.0]), "'goals[0].position'", "3 finite numbers"),
     (_set(["goals", 0], "here"), "'goals[0]'", "expected an object"),
-    (_set(["reference_path"], []), "'reference_path'", "non-empty"),
+    (_set(["reference_path"], []), "'reference_path'", "test-split episodes have neither"),
     (_set(["reference_path", 2], [0.0, 0.0]), "'reference_path[2]'", "3 finite numbers"),
     (_set(["instruction", "instruction_text"], "   "), "'instruction.instruction_text'", "empty"),
     (

@@ -3,6 +3,10 @@
 Usage::
 
     tampnav-bench episodes stats [--benchmark r2r-proc-v1] [--split val_unseen] [--json]
+    tampnav-bench episodes stats --benchmark r2r-ce --split val_unseen \
+        --data-path 'data/datasets/R2R_VLNCE_v1-3_preprocessed/{split}/{split}.json.gz'
+    tampnav-bench episodes validate --benchmark r2r-ce --split val_unseen --data-path ... \
+        --scenes-dir data/scene_datasets [--limit N] [--json]
     tampnav-bench episodes build --benchmark r2r-proc-v1 [--out DIR] [--split S] [--processes 2]
 """
 
@@ -13,6 +17,8 @@ import json
 import sys
 import time
 from pathlib import Path
+
+from tampnav_bench.cli.run import add_source_arguments, source_options
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -26,7 +32,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--split", action="append", default=None,
                    help="split name (repeatable; default: all)")
     s.add_argument("--json", action="store_true", help="print JSON instead of text")
+    add_source_arguments(s)
     s.set_defaults(func=_stats)
+
+    v = esub.add_parser("validate", help="episodes vs their scenes: on-map shares, "
+                                         "reachability, geodesic agreement, per scene")
+    v.add_argument("--benchmark", required=True, help="benchmark id or folder")
+    v.add_argument("--split", required=True)
+    v.add_argument("--limit", type=int, default=None, help="first N episodes only")
+    v.add_argument("--json", action="store_true", help="print JSON instead of text")
+    add_source_arguments(v)
+    v.set_defaults(func=_validate)
 
     b = esub.add_parser("build", help="regenerate a benchmark's split files and manifest")
     b.add_argument("--benchmark", action="append", default=None,
@@ -40,17 +56,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _stats(args: argparse.Namespace) -> int:
-    from tampnav_bench.episodes.benchmarks import benchmark_registry, get_benchmark
+    from tampnav_bench.episodes.benchmarks import benchmark_registry
+    from tampnav_bench.episodes.sources import get_source
     from tampnav_bench.episodes.stats import format_stats, split_stats
 
     names = args.benchmark or list(benchmark_registry().names())
     out: dict[str, dict[str, object]] = {}
+    notes: list[str] = []
     for name in names:
-        bench = get_benchmark(name)
-        splits = args.split or list(bench.splits)
-        out[bench.benchmark_id] = {
-            split: split_stats(bench.episodes(split)) for split in splits
-        }
+        source = get_source(name, source_options(args))
+        splits = args.split or list(source.splits)
+        out[source.benchmark_id] = {}
+        for split in splits:
+            data = source.load(split)  # reads the files only: no scene is needed
+            out[source.benchmark_id][split] = {**split_stats(data.episodes),
+                                               "files": data.files, "notes": list(data.notes)}
+            notes += data.notes
     if args.json:
         json.dump(out, sys.stdout, indent=1)
         print()
@@ -58,6 +79,23 @@ def _stats(args: argparse.Namespace) -> int:
     for bid, splits in out.items():
         for split, st in splits.items():
             print(format_stats(f"{bid} {split}", st))  # type: ignore[arg-type]
+    for note in notes:
+        print(f"note: {note}")
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from tampnav_bench.episodes.sources import get_source
+    from tampnav_bench.episodes.validate import format_validation, validate_split
+
+    source = get_source(args.benchmark, source_options(args))
+    log = None if args.json else (lambda m: print(m, file=sys.stderr, flush=True))
+    result = validate_split(source, args.split, limit=args.limit, log=log)
+    if args.json:
+        json.dump(result, sys.stdout, indent=1)
+        print()
+    else:
+        print(format_validation(result))
     return 0
 
 

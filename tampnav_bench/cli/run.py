@@ -31,8 +31,10 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
                         "or package.module:Class")
     p.add_argument("--policy-arg", action="append", default=[], metavar="KEY=VALUE",
                    help="keyword argument for the policy constructor (JSON value), repeatable")
-    p.add_argument("--benchmark", default="r2r-proc-v1")
+    p.add_argument("--benchmark", default="r2r-proc-v1",
+                   help="benchmark id (r2r-proc-v1, rxr-proc-v1, r2r-ce, rxr-ce) or folder")
     p.add_argument("--split", default="val_unseen")
+    add_source_arguments(p)
     p.add_argument("--limit", type=int, default=None, help="first N episodes only")
     p.add_argument("--episodes", nargs="+", default=(), metavar="ID", help="these episode ids")
     p.add_argument("--sample", type=int, default=None, metavar="N",
@@ -58,6 +60,30 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: runs/<benchmark>/<split>/<policy>-s<seed>)")
     p.add_argument("--no-progress", action="store_true")
+
+
+def add_source_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of the user-file benchmarks r2r-ce / rxr-ce (shared with ``episodes``)."""
+    g = p.add_argument_group("VLN-CE files (benchmarks r2r-ce, rxr-ce)")
+    g.add_argument("--data-path", default=None, metavar="TEMPLATE",
+                   help="episode files, Habitat's template: 'data/datasets/"
+                        "R2R_VLNCE_v1-3_preprocessed/{split}/{split}.json.gz' (RxR: "
+                        "'.../{split}/{split}_{role}.json.gz'); {split}_gt files beside")
+    g.add_argument("--scenes-dir", default=None, metavar="DIR",
+                   help="folder the episodes' scene_id resolve under (data/scene_datasets)")
+    g.add_argument("--role", action="append", default=None, choices=("guide", "follower"),
+                   help="RxR-CE role files (repeatable; default guide)")
+    g.add_argument("--language", action="append", default=None, metavar="TAG",
+                   help="RxR-CE languages kept (repeatable; default en-US en-IN; '*' = all)")
+
+
+def source_options(args: argparse.Namespace):
+    """SourceOptions from parsed ``add_source_arguments`` options."""
+    from tampnav_bench.episodes.sources import SourceOptions
+
+    return SourceOptions(data_path=args.data_path, roles=tuple(args.role or ()),
+                         scenes_dir=None if args.scenes_dir is None else Path(args.scenes_dir),
+                         languages=tuple(args.language or ()))
 
 
 def parse_policy_args(items: list[str]) -> dict:
@@ -90,6 +116,11 @@ def config_from_args(args: argparse.Namespace, **overrides):
         "sample": args.sample, "sample_seed": args.sample_seed,
         "workers": args.workers, "rig": args.rig, "max_decisions": args.max_decisions,
         "step_timeout": args.step_timeout,
+        "data_path": getattr(args, "data_path", None),
+        "scenes_dir": None if getattr(args, "scenes_dir", None) is None else str(
+            Path(args.scenes_dir).resolve()),
+        "roles": tuple(getattr(args, "role", None) or ()),
+        "languages": tuple(getattr(args, "language", None) or ()),
     }
     fields.update(overrides)
     return RunConfig(**fields)

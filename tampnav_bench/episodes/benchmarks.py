@@ -11,12 +11,14 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from tampnav_bench.episodes.io import load_episodes, load_ground_truth
 from tampnav_bench.episodes.schema import Episode, GroundTruth
+from tampnav_bench.episodes.sources import SplitData
 from tampnav_bench.errors import EpisodeError
 from tampnav_bench.paths import REPO_ROOT
 from tampnav_bench.registry import Registry
@@ -79,6 +81,27 @@ class Benchmark:
     def ground_truth(self, split: str) -> dict[str, GroundTruth]:
         """Ground truth (dense 0.25 m locations) of a split, by episode id."""
         return load_ground_truth(self._checked(split, "gt_file"))
+
+    # The EpisodeSource contract (tampnav_bench.episodes.sources).
+    def load(self, split: str) -> SplitData:
+        """Episodes, ground truth and the two files' sha256 of one split."""
+        ep_path, gt_path = self._checked(split, "file"), self._checked(split, "gt_file")
+        entry = self._split(split)
+        files = {str(ep_path): entry["file_sha256"], str(gt_path): entry["gt_file_sha256"]}
+        return SplitData(self.benchmark_id, split, load_episodes(ep_path),
+                         load_ground_truth(gt_path), files)
+
+    def localize(self, episodes: Sequence[Episode],
+                 log: Callable[[str], None] | None = None) -> list[Episode]:
+        """Identity: procedural episodes already name tampnav scenes (built on first use)."""
+        return list(episodes)
+
+    def describe(self, data: SplitData) -> dict[str, Any]:
+        """The ``benchmark`` block of ``config.json``."""
+        return {"id": self.benchmark_id, "style": self.style,
+                "manifest_version": self.manifest.get("version"),
+                "split_sha256": self.manifest["splits"][data.split]["file_sha256"],
+                "files": {Path(k).name: v for k, v in data.files.items()}}
 
 
 def load_benchmark(path: Path) -> Benchmark:

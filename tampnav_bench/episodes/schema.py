@@ -10,6 +10,10 @@ Episode ids: R2R-CE uses ints, RxR-CE strings. ``Episode.episode_id`` is always 
 ``Episode.id_is_int`` records that the file had an int so that writing gives it back.
 An int id and the same digits as a string are therefore the same episode (a duplicate).
 
+The ``test`` split of R2R-CE/RxR-CE has no ``goals``, ``reference_path`` or ``info``: such an
+episode loads with empty ``goals``/``reference_path`` (``has_goal`` is False), is written back
+without those keys, and anything that needs a goal raises an EpisodeError saying so.
+
 Keys this module does not know are kept in ``extra`` (per episode, instruction, goal and
 ground-truth record) and written back, so newer dataset versions round-trip.
 
@@ -300,13 +304,22 @@ class Episode:
             raise _FieldError("start_rotation", str(e)) from None
         object.__setattr__(self, "start_rotation", q)
         goals = self.goals
-        if not isinstance(goals, list | tuple) or not goals:
-            raise _FieldError("goals", f"expected a non-empty list of goals, got {_short(goals)}")
+        if not isinstance(goals, list | tuple):
+            raise _FieldError("goals", f"expected a list of goals, got {_short(goals)}")
         for i, g in enumerate(goals):
             if not isinstance(g, Goal):
                 raise _FieldError(f"goals[{i}]", f"expected a Goal, got {_short(g)}")
         object.__setattr__(self, "goals", tuple(goals))
-        object.__setattr__(self, "reference_path", _path(self.reference_path, "reference_path"))
+        ref = self.reference_path
+        if isinstance(ref, list | tuple) and len(ref) == 0:
+            object.__setattr__(self, "reference_path", ())  # a test-split episode
+        else:
+            object.__setattr__(self, "reference_path", _path(ref, "reference_path"))
+        if bool(self.reference_path) != bool(self.goals):
+            has, lacks = ("reference_path", "goals") if self.reference_path else (
+                "goals", "reference_path")
+            raise _FieldError(lacks, f"missing or empty, but the episode has {has} (only "
+                                     f"test-split episodes have neither)")
         if not isinstance(self.instruction, Instruction):
             raise _FieldError("instruction", f"expected an Instruction, got {self.instruction!r}")
         object.__setattr__(self, "info", _mapping(self.info, "info"))
@@ -322,7 +335,7 @@ class Episode:
         who = f"episode {str(raw_id)!r}{at}" if "episode_id" in d else f"episode{at}"
         try:
             instruction = _sub("instruction", Instruction.from_dict, _require(d, "instruction"))
-            raw_goals = _require(d, "goals")
+            raw_goals = d.get("goals", [])  # absent in the test split
             if not isinstance(raw_goals, list):
                 raise _FieldError("goals", f"expected a list, got {_short(raw_goals)}")
             goals = [_sub(f"goals[{i}]", Goal.from_dict, g) for i, g in enumerate(raw_goals)]
@@ -333,7 +346,7 @@ class Episode:
                 start_position=_require(d, "start_position"),
                 start_rotation=_require(d, "start_rotation"),
                 goals=tuple(goals),
-                reference_path=_require(d, "reference_path"),
+                reference_path=d.get("reference_path", []),
                 instruction=instruction,
                 info=d.get("info", {}),
                 extra=_split_extra(d, _EPISODE_KEYS),
@@ -342,19 +355,27 @@ class Episode:
             raise EpisodeError(f"{who}: field {e.field!r}: {e.reason}") from None
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON object, with ``episode_id`` in its original type."""
-        return {
+        """The JSON object, with ``episode_id`` in its original type.
+
+        A test-split episode (no goal) is written without ``goals``, ``reference_path`` and
+        (when empty) ``info``, as in the released files.
+        """
+        out = {
             **self.extra,
             "episode_id": int(self.episode_id) if self.id_is_int else self.episode_id,
             "trajectory_id": self.trajectory_id,
             "scene_id": self.scene_id,
             "start_position": list(self.start_position),
             "start_rotation": list(self.start_rotation),
-            "goals": [g.to_dict() for g in self.goals],
-            "reference_path": [list(p) for p in self.reference_path],
             "instruction": self.instruction.to_dict(),
-            "info": self.info,
         }
+        if self.goals:
+            out["goals"] = [g.to_dict() for g in self.goals]
+        if self.reference_path:
+            out["reference_path"] = [list(p) for p in self.reference_path]
+        if self.info or self.goals:
+            out["info"] = self.info
+        return out
 
     @classmethod
     def from_mujoco(
@@ -400,19 +421,30 @@ class Episode:
         return habitat_quat_to_yaw(self.start_rotation)
 
     @property
+    def has_goal(self) -> bool:
+        """False for a test-split episode (no goals, reference or info: nothing to score)."""
+        return bool(self.goals)
+
+    def _need_goal(self, what: str) -> None:
+        if not self.goals:
+            raise EpisodeError(f"episode {self.episode_id!r}: {what} needs a goal, and this "
+                               f"episode has none (a test-split episode)")
+
+    @property
     def goal_xyz_mj(self) -> np.ndarray:
         """The (first) goal position in the MuJoCo frame, shape (3,). VLN-CE has one goal."""
+        self._need_goal("goal_xyz_mj")
         return habitat_to_mujoco_pos(self.goals[0].position)
 
     @property
     def goals_xyz_mj(self) -> np.ndarray:
-        """All goal positions in the MuJoCo frame, shape (G, 3)."""
-        return habitat_to_mujoco_pos([g.position for g in self.goals])
+        """All goal positions in the MuJoCo frame, shape (G, 3) (G = 0 without a goal)."""
+        return habitat_to_mujoco_pos(np.reshape([g.position for g in self.goals], (-1, 3)))
 
     @property
     def reference_path_mj(self) -> np.ndarray:
-        """Reference path in the MuJoCo frame, shape (N, 3)."""
-        return habitat_to_mujoco_pos(self.reference_path)
+        """Reference path in the MuJoCo frame, shape (N, 3) (N = 0 without a goal)."""
+        return habitat_to_mujoco_pos(np.reshape(self.reference_path, (-1, 3)))
 
 
 _GT_KEYS = ("actions", "forward_steps", "locations")

@@ -86,13 +86,14 @@ def geodesic_distance(ep: Episode) -> float:
 
 def split_stats(episodes: Sequence[Episode]) -> dict[str, Any]:
     """Everything ``episodes stats`` prints for one set of episodes."""
-    ref = [reference_length(e) for e in episodes]
+    ref = [reference_length(e) for e in episodes if e.reference_path]  # none in test splits
     geo = [geodesic_distance(e) for e in episodes]
     texts = [e.instruction.instruction_text for e in episodes]
     long = long_horizon_bins(ref)
     return {
         "episodes": len(episodes),
         "houses": len({e.scene_id for e in episodes}),
+        "with_goal": sum(e.has_goal for e in episodes),
         "geodesic_m": distribution([g for g in geo if math.isfinite(g)]),
         "reference_m": distribution(ref),
         "words": distribution([word_count(t) for t in texts]),
@@ -111,7 +112,9 @@ def format_stats(name: str, s: dict[str, Any]) -> str:
     lh = s["long_horizon"]
     bins = "  ".join(f"{k}:{v}" for k, v in lh["bins"].items())
     lines = [
-        f"{name}: {s['episodes']} episodes, {s['houses']} houses",
+        f"{name}: {s['episodes']} episodes, {s['houses']} scenes"
+        + ("" if s.get("with_goal", s["episodes"]) == s["episodes"] else
+           f" ({s['with_goal']} with a goal; the others are test-split episodes)"),
         row("geodesic m", s["geodesic_m"]),
         row("reference m", s["reference_m"]),
         row("words", s["words"]),

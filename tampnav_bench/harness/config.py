@@ -45,11 +45,20 @@ class RunConfig:
     """Multiplicative noise on the selected pixel's depth, d·ε with ε ~ N(1, σ²) (paper §4)."""
     record: bool = False
     """Write a rerun recording per episode (``<out>/recordings/<episode_id>.rrd``)."""
+    data_path: str | None = None
+    """VLN-CE episode file template (``.../{split}/{split}.json.gz``) for r2r-ce / rxr-ce."""
+    scenes_dir: str | None = None
+    """Folder the episodes' ``scene_id`` resolve under (Habitat's ``data/scene_datasets``)."""
+    roles: tuple[str, ...] = ()
+    """RxR-CE role files (default: guide)."""
+    languages: tuple[str, ...] = ()
+    """RxR-CE languages kept (default: en-US, en-IN)."""
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict of every field."""
         d = asdict(self)
         d["episodes"] = list(self.episodes)
+        d["roles"], d["languages"] = list(self.roles), list(self.languages)
         return d
 
     @classmethod
@@ -60,14 +69,27 @@ class RunConfig:
         if unknown:
             raise ValueError(f"unknown run config field(s): {sorted(unknown)}")
         d = dict(d)
-        if "episodes" in d:
-            d["episodes"] = tuple(d["episodes"])
+        for key in ("episodes", "roles", "languages"):
+            if key in d:
+                d[key] = tuple(d[key])
         return cls(**d)
+
+    def source_options(self):
+        """The episode-source options (``--data-path``, ``--scenes-dir``, ...) of this run."""
+        from pathlib import Path
+
+        from tampnav_bench.episodes.sources import SourceOptions
+
+        return SourceOptions(data_path=self.data_path, roles=self.roles,
+                             scenes_dir=None if self.scenes_dir is None else Path(self.scenes_dir),
+                             languages=self.languages)
 
     def result_key(self) -> dict[str, Any]:
         """The fields that must match for a resumed run to append to existing results."""
         d = self.to_json()
-        for k in ("workers", "limit", "episodes", "record", "sample", "sample_seed"):
+        # The data files are matched by content (split_sha256), not by where they lie.
+        for k in ("workers", "limit", "episodes", "record", "sample", "sample_seed", "data_path",
+                  "scenes_dir"):
             d.pop(k)
         return d
 

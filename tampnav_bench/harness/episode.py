@@ -191,7 +191,9 @@ class EpisodeRunner:
         cfg = self.cfg
         policy_seed, noise_rng = episode_rngs(cfg.seed, ep.episode_id)
         start = ep.start_xyz_mj
-        goal = ep.goal_xyz_mj
+        # A test-split episode has no goal: the env gets the start as a stand-in (only its
+        # reward and privileged channel use it), nothing is scored, oracles are refused below.
+        goal = ep.goal_xyz_mj if ep.has_goal else start
         task = NavTask(start=(float(start[0]), float(start[1])), start_yaw=ep.start_yaw_mj,
                        goal=(float(goal[0]), float(goal[1]), float(goal[2])),
                        instruction=ep.instruction.instruction_text, episode_id=ep.episode_id)
@@ -205,8 +207,9 @@ class EpisodeRunner:
         if self.observer is not None:
             self.observer.on_reset(env, ep, obs, info)
         nav = env.sim.navmap
-        field = nav.distance_field(np.array(goal[:2]))
-        d0 = float(nav.geodesic(np.array(start[:2]), np.array(goal[:2])))
+        field = nav.distance_field(np.array(goal[:2])) if ep.has_goal else None
+        d0 = float(nav.geodesic(np.array(start[:2]), np.array(goal[:2]))) if ep.has_goal else (
+            math.nan)
         to_odom = odom_transform(task.start, task.start_yaw)
 
         decisions: list[dict[str, Any]] = []
@@ -220,9 +223,13 @@ class EpisodeRunner:
         info_pub = EpisodeInfo(episode_id=ep.episode_id, scene_id=ep.scene_id,
                                instruction=ep.instruction.instruction_text,
                                language=ep.instruction.language or "en-US")
+        if not ep.has_goal and "privileged" in getattr(self.policy, "requires", ()):
+            error, end_reason = "privileged policies need a goal; this episode has none", (
+                "no_goal")
         try:
-            call_with_timeout(lambda i: self.policy.reset(i, policy_seed), info_pub,
-                              cfg.step_timeout)
+            if error is None:
+                call_with_timeout(lambda i: self.policy.reset(i, policy_seed), info_pub,
+                                  cfg.step_timeout)
         except PolicyTimeout as e:
             error, end_reason = f"policy reset: {e}", "policy_timeout"
             self.policy = self.policy_factory()
@@ -312,6 +319,9 @@ class EpisodeRunner:
         from tampnav_bench.metrics.geometry import densify
 
         ep = job.episode
+        if not ep.has_goal:
+            return self._unscored(job, env, trajectory, decisions, stop_called, end_reason,
+                                  error, atomic_total, collisions, wall)
         ref = job.reference_dense if job.reference_dense is not None else densify(
             ep.reference_path_mj)
         traj = np.array(trajectory, dtype=float)
@@ -355,4 +365,29 @@ class EpisodeRunner:
             "reference": [[round(float(c), 4) for c in p] for p in ref],
             "decisions": decisions,
             "wall_time": round(wall, 4),
+            **_source_fields(ep, env),
         }
+
+    def _unscored(self, job, env, trajectory, decisions, stop_called, end_reason, error,
+                  atomic_total, collisions, wall) -> dict[str, Any]:
+        """Record of an episode without a goal (test split): no metrics, ``scored`` False."""
+        ep = job.episode
+        return {
+            "episode_id": ep.episode_id, "scene_id": ep.scene_id, "split": job.split,
+            "instruction": ep.instruction.instruction_text, "scored": False,
+            "metrics": {"steps": len(decisions), "atomic_steps": atomic_total,
+                        "collisions": collisions},
+            "start": [float(c) for c in ep.start_xyz_mj], "stop_called": stop_called,
+            "end_reason": end_reason, "error": error,
+            "trajectory": [[round(c, 4) for c in p] for p in trajectory],
+            "decisions": decisions, "wall_time": round(wall, 4), **_source_fields(ep, env),
+        }
+
+
+def _source_fields(ep: Episode, env: TampNavEnv) -> dict[str, Any]:
+    """Final pose, and for VLN-CE files the file's scene id and the level's floor height."""
+    out: dict[str, Any] = {"final_pose": [round(float(c), 4) for c in env.sim.pose()]}
+    if "source_scene_id" in ep.extra:
+        out["source_scene_id"] = ep.extra["source_scene_id"]
+        out["floor_y"] = ep.extra["floor_y"]
+    return out

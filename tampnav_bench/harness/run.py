@@ -46,15 +46,20 @@ class WorkerFactory:
         return EpisodeRunner(self.cfg, lambda: cls(**kwargs), observer=observer)
 
 
-def select_jobs(cfg: RunConfig) -> tuple[list[EpisodeJob], dict[str, Any]]:
-    """The episodes a config asks for, as jobs, and a description of the benchmark."""
+def select_jobs(cfg: RunConfig, log=None) -> tuple[list[EpisodeJob], dict[str, Any]]:
+    """The episodes a config asks for, as jobs, and a description of the benchmark.
+
+    Episodes come from the config's episode source (committed benchmark or the user's VLN-CE
+    files) and are localized onto loadable scenes (imported on first use) before any runs.
+    """
     import numpy as np
 
-    from tampnav_bench.episodes.benchmarks import get_benchmark
+    from tampnav_bench.episodes.scenes import to_level_mj
+    from tampnav_bench.episodes.sources import get_source
 
-    bench = get_benchmark(cfg.benchmark)
-    episodes = bench.episodes(cfg.split)
-    gt = bench.ground_truth(cfg.split)
+    source = get_source(cfg.benchmark, cfg.source_options())
+    data = source.load(cfg.split)
+    episodes, gt = data.episodes, data.ground_truth
     if cfg.episodes:
         by_id = {e.episode_id: e for e in episodes}
         missing = [i for i in cfg.episodes if i not in by_id]
@@ -69,16 +74,14 @@ def select_jobs(cfg: RunConfig) -> tuple[list[EpisodeJob], dict[str, Any]]:
         episodes = [episodes[i] for i in pick]
     if cfg.limit is not None:
         episodes = episodes[: cfg.limit]
+    episodes = source.localize(episodes, log)
     jobs = [
         EpisodeJob(episode=e, split=cfg.split,
-                   reference_dense=(np.asarray(gt[e.episode_id].locations_mj)
-                                    if e.episode_id in gt else None))
+                   reference_dense=(to_level_mj(gt[e.episode_id].locations, e.extra.get(
+                       "floor_y", 0.0)) if e.episode_id in gt else None))
         for e in episodes
     ]
-    desc = {"benchmark": {"id": bench.benchmark_id, "style": bench.style,
-                          "manifest_version": bench.manifest.get("version"),
-                          "split_sha256": bench.manifest["splits"][cfg.split]["file_sha256"]}}
-    return jobs, desc
+    return jobs, {"benchmark": source.describe(data)}
 
 
 def ensure_scenes(scene_ids: list[str], progress: bool = True) -> None:
@@ -105,7 +108,10 @@ def run(cfg: RunConfig, out: Path, *, progress: bool = True) -> dict[str, Any]:
     from tampnav_bench.policies.registry import policy_class
 
     cls = policy_class(cfg.policy)
-    jobs, desc = select_jobs(cfg)
+    jobs, desc = select_jobs(cfg, log=(lambda m: print(m, file=sys.stderr)) if progress
+                             else None)
+    for note in desc["benchmark"].get("notes", ()):
+        print(f"note: {note}", file=sys.stderr)
     rundir = RunDir(out)
     resolved = {
         **desc,
@@ -140,8 +146,21 @@ def run(cfg: RunConfig, out: Path, *, progress: bool = True) -> dict[str, Any]:
     summary = summarize(records, cfg)
     summary["wall_time_this_invocation"] = round(time.perf_counter() - t0, 2)
     summary["episodes_expected"] = len(jobs)
+    unscored = [j.episode for j in jobs if not j.episode.has_goal]
+    if unscored:
+        summary["predictions"] = str(_write_predictions(out, desc, records, unscored))
     rundir.write_summary(summary)
     return summary
+
+
+def _write_predictions(out: Path, desc: dict[str, Any], records: list[dict[str, Any]],
+                       episodes: list) -> Path:
+    """VLN-CE's leaderboard file for the episodes without a goal (the test split)."""
+    from tampnav_bench.episodes.predictions import write_predictions
+
+    by_id = {e.episode_id: e for e in episodes}
+    mine = [r for r in records if r["episode_id"] in by_id]
+    return write_predictions(out, desc["benchmark"]["style"], mine, by_id)
 
 
 def _policy_config(cls: type, kwargs: dict[str, Any]) -> dict[str, Any]:

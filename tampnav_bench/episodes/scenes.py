@@ -1,0 +1,149 @@
+"""Scene resolution for VLN-CE episodes: a ``scene_id`` under ``--scenes-dir`` → a tampnav scene.
+
+Two kinds of target, tried in this order:
+
+1. ``<scenes_dir>/<scene_id>`` (or ``scene_id`` alone, without ``--scenes-dir``) is a tampnav
+   scene folder (has ``scene.json``) or a tampnav scene id: used as is, no floor shift. This is how
+   VLN-CE-format files point at procedural or already-imported scenes.
+2. Otherwise it is a Habitat scene (``mp3d/X/X.glb``, ``hm3d/.../ID.basis.glb``): the mesh and its
+   sidecars are found by :mod:`tampnav_bench.scenes.importers.habitat_layout`, and the storey the
+   episode starts on is imported (cached) by :func:`tampnav_bench.scenes.importers.level_for`.
+   Positions move into that level's frame (``z_mj = y_h - floor_y``, the frames helper).
+
+:func:`resolve_scene` is the one place that talks to the importer. A localized episode keeps the
+file's ``scene_id`` in ``extra["source_scene_id"]`` and the level's ``extra["floor_y"]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from tampnav_bench.episodes.frames import habitat_to_mujoco_pos, mujoco_to_habitat_pos
+from tampnav_bench.episodes.schema import Episode, Goal
+from tampnav_bench.errors import SceneError
+
+#: A goal or reference point more than this far (m) above or below the start level's floor is on
+#: another storey: the planar simulator cannot score it, so validation flags the episode.
+STOREY_BAND = (-0.5, 1.5)
+
+
+@dataclass(frozen=True)
+class ResolvedScene:
+    """Where an episode runs: a tampnav scene folder or id, and the Habitat y of its floor."""
+
+    scene: str
+    """What the harness loads (``get_scene`` accepts it): a folder path or a scene id."""
+    floor_y: float
+    """Habitat y of the level's floor (0.0 for tampnav scenes: no shift)."""
+    kind: str
+    """``tampnav`` (folder or id used as is) or ``import`` (a Habitat mesh's level)."""
+
+
+def _tampnav_scene(candidate: Path | str) -> str | None:
+    from tampnav_bench.scenes.scene import scene_path
+
+    p = Path(candidate)
+    if (p / "scene.json").is_file():
+        return str(p)
+    if "/" not in str(candidate) and scene_path(str(candidate)) is not None:
+        return str(candidate)
+    return None
+
+
+def resolve_scene(scenes_dir: Path | None, scene_id: str, start_y: float) -> ResolvedScene:
+    """The scene an episode of ``scene_id`` starting at Habitat height ``start_y`` runs in."""
+    if scenes_dir is not None and not Path(scenes_dir).is_dir():
+        raise SceneError(f"--scenes-dir {scenes_dir}: not a folder")
+    direct = _tampnav_scene(Path(scenes_dir) / scene_id if scenes_dir else scene_id)
+    if direct is not None:
+        return ResolvedScene(direct, 0.0, "tampnav")
+    if scenes_dir is None:
+        raise SceneError(f"scene {scene_id!r}: not a tampnav scene; pass --scenes-dir (the "
+                         f"folder holding Habitat's scene_datasets layout, e.g. "
+                         f"data/scene_datasets, so that {scene_id} is found under it)")
+    return _import_level(Path(scenes_dir), scene_id, start_y)
+
+
+def _import_level(scenes_dir: Path, scene_id: str, start_y: float) -> ResolvedScene:
+    """Find the Habitat mesh and import the storey at ``start_y`` (the importer's contract)."""
+    try:
+        from tampnav_bench.scenes.importers import habitat_layout, level_for
+    except ImportError as e:
+        raise SceneError(f"scene {scene_id!r}: {scenes_dir / scene_id} is not a tampnav scene "
+                         f"and mesh import is not available here ({e})") from None
+    found = habitat_layout.find_scene(scenes_dir, scene_id)  # SceneError naming the path tried
+    level = level_for(found.mesh, start_y, navmesh=found.navmesh, semantic=found.semantic)
+    return ResolvedScene(str(level.scene.path), float(level.floor_y), "import")
+
+
+def to_level_mj(points_h: np.ndarray | Sequence, floor_y: float) -> np.ndarray:
+    """Habitat point(s) in the MuJoCo frame of a level whose floor is at Habitat ``floor_y``."""
+    if floor_y == 0.0:
+        return habitat_to_mujoco_pos(points_h)
+    from tampnav_bench.episodes.frames import habitat_to_level  # the importer's frames helper
+
+    return habitat_to_level(points_h, floor_y)
+
+
+def from_level_mj(points_mj: np.ndarray | Sequence, floor_y: float) -> np.ndarray:
+    """Inverse of :func:`to_level_mj`: level MuJoCo point(s) back in the file's Habitat frame."""
+    if floor_y == 0.0:
+        return mujoco_to_habitat_pos(points_mj)
+    from tampnav_bench.episodes.frames import level_to_habitat  # the importer's frames helper
+
+    return level_to_habitat(points_mj, floor_y)
+
+
+def _shift(points_h: Sequence, floor_y: float) -> tuple[tuple[float, float, float], ...]:
+    if not len(points_h):
+        return ()
+    return tuple(map(tuple, mujoco_to_habitat_pos(to_level_mj(points_h, floor_y)).tolist()))
+
+
+def localize_episode(ep: Episode, where: ResolvedScene) -> Episode:
+    """``ep`` in its level: ``scene_id`` the loadable scene, positions shifted to the floor."""
+    fy = where.floor_y
+    goals = tuple(Goal(_shift([g.position], fy)[0], g.radius, g.extra) for g in ep.goals)
+    return replace(
+        ep, scene_id=where.scene, start_position=_shift([ep.start_position], fy)[0],
+        goals=goals, reference_path=_shift(ep.reference_path, fy),
+        extra={**ep.extra, "source_scene_id": ep.scene_id, "floor_y": fy},
+    )
+
+
+def off_storey(ep: Episode) -> bool:
+    """Whether a localized episode's goal or reference leaves its start storey (STOREY_BAND)."""
+    if not ep.has_goal:
+        return False
+    z = np.concatenate([ep.goals_xyz_mj[:, 2], ep.reference_path_mj[:, 2]])
+    lo, hi = STOREY_BAND
+    return bool(np.any((z < lo) | (z > hi)))
+
+
+class SceneResolver:
+    """Resolves and localizes episodes, once per (scene, start storey)."""
+
+    def __init__(self, scenes_dir: Path | None, log: Callable[[str], None] | None = None) -> None:
+        self.scenes_dir = None if scenes_dir is None else Path(scenes_dir)
+        self.log = log
+        self._cache: dict[tuple[str, float], ResolvedScene] = {}
+
+    def resolve(self, ep: Episode) -> ResolvedScene:
+        """The scene of one episode (SceneError naming the path tried when missing)."""
+        y = ep.start_position[1]
+        key = (ep.scene_id, math.floor(y * 4) / 4)  # one lookup per 0.25 m of start height
+        if key not in self._cache:
+            where = resolve_scene(self.scenes_dir, ep.scene_id, y)
+            if self.log is not None and where.kind == "import":
+                self.log(f"{ep.scene_id}: level at y = {where.floor_y:.2f} → {where.scene}")
+            self._cache[key] = where
+        return self._cache[key]
+
+    def localize(self, episodes: Sequence[Episode]) -> list[Episode]:
+        """Every episode localized (raises on the first missing scene)."""
+        return [localize_episode(ep, self.resolve(ep)) for ep in episodes]
