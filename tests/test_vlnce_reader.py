@@ -392,10 +392,27 @@ def test_validate_flags_disagreeing_and_missing_scenes(val_files, tmp_path):
     assert any("geodesic median" in f for f in off["flags"])
     miss = v["scenes"]["mp3d/zsNo4HB9uLZ/zsNo4HB9uLZ.glb"]
     assert miss["flags"] == ["missing scene"] and "zsNo4HB9uLZ" in miss["missing_scene"]
-    assert v["overall"]["episodes"] == 6 and v["flagged_scenes"] == sorted(
+    assert miss["episodes"] == miss["in_missing_scenes"] == 1 and miss["checked"] == 0
+    assert math.isnan(miss["starts_on_map"])
+    assert v["overall"]["episodes"] == 6 and v["overall"]["checked"] == 5
+    assert v["overall"]["starts_on_map"] == 1.0 and v["flagged_scenes"] == sorted(
         [SCENES[1], "mp3d/zsNo4HB9uLZ/zsNo4HB9uLZ.glb"])
     text = format_validation(v)
     assert "FLAG mp3d/zsNo4HB9uLZ/zsNo4HB9uLZ.glb" in text and "overall" in text
+    from tampnav_bench.cli.main import main
+
+    assert main(["episodes", "validate", "--benchmark", "r2r-ce", "--data-path", str(val_files),
+                 "--split", "val_unseen", "--scenes-dir", str(committed_scenes_dir())]) == 1
+
+
+def test_an_episode_leaving_its_storey_is_flagged():
+    from tampnav_bench.episodes.scenes import off_storey
+
+    ep = _episode(1, SCENES[0])
+    assert not off_storey(ep)
+    d = ep.to_dict()
+    d["goals"][0]["position"][1] = 3.2  # Habitat y: the next floor up
+    assert off_storey(Episode.from_dict(d))
 
 
 @pytest.fixture(scope="module")

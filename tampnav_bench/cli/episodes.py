@@ -7,6 +7,8 @@ Usage::
         --data-path 'data/datasets/R2R_VLNCE_v1-3_preprocessed/{split}/{split}.json.gz'
     tampnav-bench episodes validate --benchmark r2r-ce --split val_unseen --data-path ... \
         --scenes-dir data/scene_datasets [--limit N] [--json]
+
+``validate`` exits 1 when a scene is flagged (missing, off the map, geodesics disagreeing).
     tampnav-bench episodes build --benchmark r2r-proc-v1 [--out DIR] [--split S] [--processes 2]
 """
 
@@ -96,7 +98,7 @@ def _validate(args: argparse.Namespace) -> int:
         print()
     else:
         print(format_validation(result))
-    return 0
+    return 1 if result["flagged_scenes"] or result["overall"]["flags"] else 0
 
 
 def _build(args: argparse.Namespace) -> int:

@@ -5,6 +5,9 @@ Usage::
     tampnav-bench run --policy oracle --split val_unseen
     tampnav-bench run --policy mypkg.module:MyPolicy --split val_unseen --limit 50 --workers 2
     tampnav-bench run --policy random --episodes 12 40 --seed 3 --out runs/random-s3
+    tampnav-bench run --policy oracle --benchmark r2r-ce --split val_unseen \
+        --data-path 'data/datasets/R2R_VLNCE_v1-3_preprocessed/{split}/{split}.json.gz' \
+        --scenes-dir data/scene_datasets
 
 Exit code 0 when the run completed (even if the policy failed some episodes, which are
 recorded with their reason), 2 on harness or input errors.

@@ -90,7 +90,10 @@ def split_stats(episodes: Sequence[Episode]) -> dict[str, Any]:
     geo = [geodesic_distance(e) for e in episodes]
     texts = [e.instruction.instruction_text for e in episodes]
     long = long_horizon_bins(ref)
+    tokens = [e.instruction.instruction_tokens for e in episodes
+              if e.instruction.instruction_tokens is not None]
     return {
+        "tokens": _token_stats(tokens),
         "episodes": len(episodes),
         "houses": len({e.scene_id for e in episodes}),
         "with_goal": sum(e.has_goal for e in episodes),
@@ -100,6 +103,21 @@ def split_stats(episodes: Sequence[Episode]) -> dict[str, Any]:
         "sentences": distribution([sentence_count(t) for t in texts]),
         "long_horizon": {"episodes": sum(long.values()), "bins": long},
     }
+
+
+def _token_stats(tokens: Sequence[Sequence[int]]) -> dict[str, Any] | None:
+    """Token counts without padding (index 0, R2R's PAD) and the padded length, if any.
+
+    R2R-CE ships two releases: "preprocessed" pads every instruction to 200 tokens, "minimal"
+    does not; ``padded_to`` tells them apart (None when lengths differ).
+    """
+    if not tokens:
+        return None
+    lengths = {len(t) for t in tokens}
+    unpadded = [len(t) - next((i for i, x in enumerate(reversed(t)) if x != 0), len(t))
+                for t in tokens]
+    return {"unpadded": distribution(unpadded),
+            "padded_to": lengths.pop() if len(lengths) == 1 else None}
 
 
 def format_stats(name: str, s: dict[str, Any]) -> str:
@@ -119,6 +137,9 @@ def format_stats(name: str, s: dict[str, Any]) -> str:
         row("reference m", s["reference_m"]),
         row("words", s["words"]),
         row("sentences", s["sentences"]),
+        *([row("tokens", s["tokens"]["unpadded"]) + "  (" + (
+            f"padded to {s['tokens']['padded_to']})" if s["tokens"]["padded_to"] else
+            "unpadded)")] if s.get("tokens") else []),
         f"  long horizon (reference > 12.5 m): {lh['episodes']} episodes; bins (forward "
         f"actions): {bins}",
     ]

@@ -11,7 +11,8 @@ below :data:`MIN_SHARE`, or the median or p90 ratio error exceeds :data:`MAX_RAT
 episode leaves its start storey. Thresholds, and why: a faithful import keeps nearly every
 start/goal on the map (starts are navmesh points) and geodesics within a few per cent (our grid
 path vs Detour's; the issue asks 2 % median on imported houses), so 0.95 / 0.05 median / 0.15 p90
-catch a wrong frame, floor or scale without flagging grid-resolution noise.
+catch a wrong frame, floor or scale without flagging grid-resolution noise. Shares are over
+the episodes whose scene resolved; episodes of missing scenes are counted apart.
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ SHARES = ("starts_on_map", "goals_on_map", "reference_on_map", "reachable")
 
 @dataclass
 class _Counts:
-    episodes: int = 0
+    episodes: int = 0  # checked (their scene resolved)
+    missing: int = 0  # in scenes that are missing
     scored: int = 0  # episodes with a goal
     starts: int = 0
     goals: int = 0
@@ -59,7 +61,8 @@ def _share(num: int, den: int) -> float:
 def _row(c: _Counts, ratio_err: list[float], missing: str | None) -> dict[str, Any]:
     a = np.asarray(ratio_err, dtype=float)
     row: dict[str, Any] = {
-        "episodes": c.episodes, "with_goal": c.scored,
+        "episodes": c.episodes + c.missing, "checked": c.episodes,
+        "in_missing_scenes": c.missing, "with_goal": c.scored,
         "starts_on_map": _share(c.starts, c.episodes),
         "goals_on_map": _share(c.goals, c.scored),
         "reference_on_map": _share(c.ref_on, c.ref_all),
@@ -135,14 +138,15 @@ def validate_split(source: Any, split: str, limit: int | None = None,
             c, errs = _check_scene(local)
             rows[scene_id] = _row(c, errs, None)
         except SceneError as e:
-            c, errs = _Counts(episodes=len(group)), []
+            c, errs = _Counts(missing=len(group)), []
             rows[scene_id] = _row(c, errs, str(e))
         total.add(c)
         all_errs += errs
     overall = _row(total, all_errs, None)
     n_missing = sum(bool(r["missing_scene"]) for r in rows.values())
     if n_missing:
-        overall["flags"].insert(0, f"{n_missing} of {len(rows)} scene(s) missing")
+        overall["flags"].insert(0, f"{n_missing} of {len(rows)} scene(s) missing "
+                                   f"({total.missing} episodes not checked)")
     flagged = [s for s, r in rows.items() if r["flags"]]
     return {"benchmark": source.benchmark_id, "split": split, "version": VALIDATE_VERSION,
             "files": data.files, "notes": list(data.notes), "scenes": rows, "overall": overall,

@@ -94,7 +94,7 @@ def ensure_scenes(scene_ids: list[str], progress: bool = True) -> None:
     from tampnav_bench.scenes.scene import get_scene, scene_path
 
     unique = sorted(set(scene_ids))
-    missing = sum(scene_path(s) is None for s in unique)
+    missing = sum(scene_path(s) is None and not Path(s).is_dir() for s in unique)
     for sid in tqdm(unique, desc=f"preparing houses ({missing} to build)", unit="house",
                     disable=not progress or not missing):
         get_scene(sid)
