@@ -223,7 +223,8 @@ def test_run_on_the_test_split_writes_vlnce_predictions(test_split, tmp_path, _t
     recs = RunDir(out).finished()
     assert len(recs) == 3 and all(r["scored"] is False and r["error"] is None
                                   for r in recs.values())
-    assert "success_mean" not in summary["metrics"] and summary["metrics"]["n_episodes"] == 3
+    assert summary["metrics"] == {"n_episodes": 3, "n_failed": 0}
+    assert all(r["metrics"] == {} for r in recs.values())
     conf = json.loads((out / "config.json").read_text())
     files = conf["benchmark"]["files"]
     assert list(files) == [str(test_split).format(split="test")]

@@ -230,7 +230,8 @@ class EpisodeRecorder:
         nav = env.sim.navmap
         self._frame = MapFrame(nav.origin, nav.cell, nav.shape)
         start = np.asarray(episode.start_xyz_mj, dtype=float)
-        goal = np.asarray(episode.goal_xyz_mj, dtype=float)
+        has_goal = episode.has_goal  # test-split episodes have no goal or reference to show
+        goal = np.asarray(episode.goal_xyz_mj if has_goal else start, dtype=float)
         self._traj = [[float(start[0]), float(start[1]), 0.0]]
         ref = np.asarray(episode.reference_path_mj, dtype=float)
         meta = {"episode_id": episode.episode_id, "scene_id": episode.scene_id,
@@ -244,10 +245,12 @@ class EpisodeRecorder:
             static=True)
         rec.log("map/image", rr.EncodedImage(contents=_png(map_image(scene, nav)),
                                              media_type="image/png"), static=True)
-        rec.log("map/goal", rr.Points2D(self._frame.to_pixels(goal[None]), radii=6,
-                                        colors=[(255, 140, 0)], labels=["goal"]), static=True)
-        rec.log("map/reference", rr.LineStrips2D([self._frame.to_pixels(ref)],
-                                                 colors=[(0, 160, 0)], radii=0.8), static=True)
+        if has_goal:
+            rec.log("map/goal", rr.Points2D(self._frame.to_pixels(goal[None]), radii=6,
+                                            colors=[(255, 140, 0)], labels=["goal"]), static=True)
+            rec.log("map/reference", rr.LineStrips2D([self._frame.to_pixels(ref)],
+                                                     colors=[(0, 160, 0)], radii=0.8),
+                    static=True)
         walls = []
         for w in scene.spec.walls:
             a, b = np.asarray(w.p0, float), np.asarray(w.p1, float)
@@ -258,10 +261,11 @@ class EpisodeRecorder:
         if walls:
             rec.log("world/walls", rr.LineStrips3D(walls, colors=[(60, 60, 60)], radii=0.01),
                     static=True)
-        rec.log("world/goal", rr.Points3D([goal], radii=0.15, colors=[(255, 140, 0)],
-                                          labels=["goal"]), static=True)
-        rec.log("world/reference", rr.LineStrips3D([ref], colors=[(0, 160, 0)], radii=0.02),
-                static=True)
+        if has_goal:
+            rec.log("world/goal", rr.Points3D([goal], radii=0.15, colors=[(255, 140, 0)],
+                                              labels=["goal"]), static=True)
+            rec.log("world/reference", rr.LineStrips3D([ref], colors=[(0, 160, 0)],
+                                                       radii=0.02), static=True)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self._time(0, env)
         self._log_observation(env, obs, info)

@@ -375,8 +375,7 @@ class EpisodeRunner:
         return {
             "episode_id": ep.episode_id, "scene_id": ep.scene_id, "split": job.split,
             "instruction": ep.instruction.instruction_text, "scored": False,
-            "metrics": {"steps": len(decisions), "atomic_steps": atomic_total,
-                        "collisions": collisions},
+            "metrics": {}, "atomic_steps": atomic_total, "collisions": collisions,
             "start": [float(c) for c in ep.start_xyz_mj], "stop_called": stop_called,
             "end_reason": end_reason, "error": error,
             "trajectory": [[round(c, 4) for c in p] for p in trajectory],
