@@ -12,7 +12,7 @@ import pytest
 from tampnav_bench.episodes.frames import habitat_quat_to_yaw, mujoco_to_habitat_pos
 from tampnav_bench.episodes.io import load_episode_file, write_episodes, write_ground_truth
 from tampnav_bench.episodes.schema import Episode, GroundTruth, Instruction
-from tampnav_bench.episodes.sources import SourceOptions, get_source
+from tampnav_bench.episodes.sources import EpisodeSource, SourceOptions, get_source
 from tampnav_bench.errors import EpisodeError, RegistryError, SceneError
 from tampnav_bench.metrics import densify
 
@@ -120,6 +120,8 @@ def test_registry_did_you_mean_and_committed_refuse_file_options(tmp_path):
     with pytest.raises(EpisodeError, match=r"--data-path.*user-file"):
         get_source("r2r-proc-v1", SourceOptions(data_path="x/{split}.json.gz"))
     bench = get_source("r2r-proc-v1")
+    assert isinstance(bench, EpisodeSource)
+    assert isinstance(r2r_ce(tmp_path / "{split}.json.gz"), EpisodeSource)
     data = bench.load("val_unseen")
     assert len(data.episodes) == 1839 and data.ground_truth and len(data.files) == 2
     assert bench.localize(data.episodes[:3]) == data.episodes[:3]
@@ -251,6 +253,21 @@ def test_run_on_the_test_split_writes_vlnce_predictions(test_split, tmp_path, _t
     run(cfg2, tmp_path / "oracle", progress=False)
     (rec,) = RunDir(tmp_path / "oracle").finished().values()
     assert rec["end_reason"] == "no_goal" and "need a goal" in rec["error"]
+
+
+def test_cli_run_takes_the_file_options(test_split, tmp_path):
+    from tampnav_bench.cli.main import main
+
+    out = tmp_path / "cli"
+    assert main(["run", "--policy", "forward", "--benchmark", "r2r-ce", "--split", "test",
+                 "--data-path", str(test_split), "--limit", "1", "--out", str(out),
+                 "--no-progress"]) == 0
+    conf = json.loads((out / "config.json").read_text())
+    assert conf["config"]["data_path"] == str(test_split)
+    assert conf["benchmark"]["split_sha256"] and len(json.loads(
+        (out / "predictions.json").read_text())) == 1
+    assert main(["run", "--benchmark", "r2r-proc-v1", "--data-path", str(test_split),
+                 "--out", str(tmp_path / "x")]) == 2  # committed benchmarks take no files
 
 
 def test_vlnce_heading_matches_the_habitat_rotation():

@@ -178,12 +178,13 @@ class VLNCESource:
 
     def _path(self, split: str, role: str | None) -> Path:
         kw = {"split": split} | ({"role": role} if role is not None else {})
-        return Path(str(self.options.data_path).format(**kw))
+        return Path(str(self.options.data_path).format(**kw)).expanduser()
 
     @property
     def splits(self) -> tuple[str, ...]:
         """Splits whose episode file exists (found by globbing the template)."""
         tpl = str(self.options.data_path)
+        tpl = str(Path(tpl).expanduser())
         pattern = tpl.replace("{split}", "*").replace("{role}", "*")
         rx = re.escape(tpl).replace(r"\{split\}", "(?P<split>[^/]+)", 1)
         rx = rx.replace(r"\{split\}", "(?P=split)").replace(r"\{role\}", "[^/]+")
