@@ -21,7 +21,7 @@ import hashlib
 import re
 import string
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -79,7 +79,6 @@ class SplitData:
     """Path of every file read → its sha256 (recorded in a run's ``config.json``)."""
     notes: tuple[str, ...] = ()
     """What the data lacked and what was done instead (printed by the CLI)."""
-    extra: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def split_sha256(self) -> str:
         """One digest over every file read (the key a resumed run must match)."""
@@ -115,7 +114,7 @@ class EpisodeSource(Protocol):
 
 
 def template_fields(template: str) -> set[str]:
-    """Placeholder names in a ``{split}``-style template (SourceError-free parse)."""
+    """Placeholder names of a ``{split}``-style template (EpisodeError if it does not parse)."""
     try:
         return {f for _, f, _, _ in string.Formatter().parse(template) if f is not None}
     except ValueError as e:
@@ -203,7 +202,6 @@ class VLNCESource:
         files: dict[str, str] = {}
         notes: list[str] = []
         first: dict[str, Path] = {}
-        extra: dict[str, Any] = {}
         for role in roles:
             path = self._path(split, role)
             if not path.is_file():
@@ -211,9 +209,8 @@ class VLNCESource:
                 hint = f"; splits found: {', '.join(known)}" if known else ""
                 raise EpisodeError(f"{path}: missing (benchmark {self.benchmark_id!r}, split "
                                    f"{split!r}{', role ' + repr(role) if role else ''}){hint}")
-            eps, top = load_episode_file(path)
+            eps, _ = load_episode_file(path)  # top-level extras (instruction_vocab) unused
             files[str(path)] = sha256_file(path)
-            extra.update({k: v for k, v in top.items() if k != "instruction_vocab"})
             for ep in eps:
                 if ep.episode_id in first:
                     raise EpisodeError(f"{path}: episode {ep.episode_id!r}: field 'episode_id': "
@@ -228,7 +225,7 @@ class VLNCESource:
                 notes.append(f"no ground truth {gpath}: nDTW references are the episodes' "
                              f"reference_path densified once to 0.25 m")
         self._check_ground_truth(episodes, gt, notes)
-        return SplitData(self.benchmark_id, split, episodes, gt, files, tuple(notes), extra)
+        return SplitData(self.benchmark_id, split, episodes, gt, files, tuple(notes))
 
     def _keep_language(self, eps: list[Episode], path: Path, notes: list[str]) -> list[Episode]:
         langs = self.languages
