@@ -76,8 +76,10 @@ def _import_level(scenes_dir: Path, scene_id: str, start_y: float) -> ResolvedSc
     except ImportError as e:
         raise SceneError(f"scene {scene_id!r}: {scenes_dir / scene_id} is not a tampnav scene "
                          f"and mesh import is not available here ({e})") from None
-    found = habitat_layout.find_scene(scenes_dir, scene_id)  # SceneError naming the path tried
-    level = level_for(found.mesh, start_y, navmesh=found.navmesh, semantic=found.semantic)
+    files = habitat_layout.resolve_scene(scenes_dir, scene_id)  # SceneError: the path tried
+    # Semantic sidecars (files.semantic_mesh / semantic_annotations) are passed here once
+    # import_scene accepts them; mesh-import-v1 takes the navmesh only.
+    level = level_for(files.mesh, start_y, navmesh=files.navmesh)
     return ResolvedScene(str(level.scene.path), float(level.floor_y), "import")
 
 
