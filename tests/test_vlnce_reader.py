@@ -481,3 +481,77 @@ def test_localized_episode_keeps_the_file_scene_id(val_files):
     assert jobs[0].reference_dense is not None and len(desc["benchmark"]["files"]) == 2
     src_eps, _ = load_episode_file(Path(str(val_files).format(split="val_unseen")))
     assert ep.start_position == src_eps[0].start_position  # floor 0: no shift
+
+
+# ---------------------------------------------------------------- an imported (real-mesh) scene
+
+SIMPLE_ROOM = DATA.parent / "habitat-test-assets" / "simple_room.glb"
+
+
+@pytest.fixture(scope="module")
+def imported_files(tmp_path_factory):
+    """VLN-CE files whose scene_id is a Habitat-layout GLB (imported on first use); the floor
+    of simple_room is below y = 0, so the floor shift is exercised both ways."""
+    pytest.importorskip("tampnav_bench.scenes.importers.habitat_layout")
+    level_for = pytest.importorskip("tampnav_bench.scenes.importers").level_for
+    if not SIMPLE_ROOM.is_file():
+        pytest.skip("../shared/data/habitat-test-assets not present")
+    from tampnav_bench.episodes import frames
+    from tampnav_bench.episodes.schema import Goal
+
+    level_to_habitat, yaw_to_habitat_quat = frames.level_to_habitat, frames.yaw_to_habitat_quat
+
+    root = tmp_path_factory.mktemp("imported")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("TAMPNAV_CACHE", str(root / "cache"))
+    scenes = root / "scene_datasets"
+    (scenes / "mp3d" / "simple_room").mkdir(parents=True)
+    (scenes / "mp3d" / "simple_room" / "simple_room.glb").write_bytes(SIMPLE_ROOM.read_bytes())
+    level = level_for(scenes / "mp3d" / "simple_room" / "simple_room.glb", 0.0)
+    assert level.floor_y != 0.0
+    nav, rng = level.scene.navmap(), np.random.default_rng(0)
+    comp, eps = nav.largest_component(), []
+    for i in range(3):
+        while True:
+            a, b = (nav.sample_navigable(rng, component=comp) for _ in range(2))
+            if nav.geodesic(a, b) > 1.0:
+                break
+        path = nav.shortest_path(a, b)
+        ref = level_to_habitat(np.column_stack([path, np.zeros(len(path))]), level.floor_y)
+        eps.append(Episode(
+            episode_id=str(i), trajectory_id=i, scene_id="mp3d/simple_room/simple_room.glb",
+            start_position=tuple(level_to_habitat([*a, 0.0], level.floor_y)),
+            start_rotation=yaw_to_habitat_quat(float(rng.uniform(-3, 3))),
+            goals=(Goal(tuple(level_to_habitat([*b, 0.0], level.floor_y))),),
+            reference_path=tuple(map(tuple, ref)), instruction=Instruction(f"Go to {i}."),
+            info={"geodesic_distance": float(nav.geodesic(a, b))}, id_is_int=True))
+    write_episodes(root / "val_unseen" / "val_unseen.json.gz", eps)
+    tests = [Episode.from_dict({k: v for k, v in e.to_dict().items()
+                                if k not in ("goals", "reference_path", "info")}) for e in eps]
+    write_episodes(root / "test" / "test.json.gz", tests)
+    yield root / "{split}" / "{split}.json.gz", scenes, level.floor_y
+    mp.undo()
+
+
+def test_oracle_and_predictions_on_an_imported_scene(imported_files, tmp_path, monkeypatch):
+    from tampnav_bench.episodes.validate import validate_split
+    from tampnav_bench.harness.config import RunConfig
+    from tampnav_bench.harness.run import run
+
+    template, scenes, floor_y = imported_files
+    monkeypatch.setenv("TAMPNAV_CACHE", str(Path(str(template)).parent.parent / "cache"))
+    v = validate_split(r2r_ce(template, scenes_dir=scenes), "val_unseen")
+    assert v["flagged_scenes"] == [] and v["overall"]["reachable"] == 1.0
+    kw = {"benchmark": "r2r-ce", "data_path": str(template), "scenes_dir": str(scenes)}
+    summary = run(RunConfig(policy="oracle", split="val_unseen", **kw), tmp_path / "o",
+                  progress=False)
+    assert summary["metrics"]["success_mean"] == 1.0
+    rec = json.loads((tmp_path / "o" / "episodes.jsonl").read_text().splitlines()[0])
+    assert rec["source_scene_id"] == "mp3d/simple_room/simple_room.glb"
+    assert rec["floor_y"] == pytest.approx(floor_y)
+    run(RunConfig(policy="forward", split="test", **kw), tmp_path / "t", progress=False)
+    preds = json.loads((tmp_path / "t" / "predictions.json").read_text())
+    src = {e.episode_id: e for e in r2r_ce(template).load("test").episodes}
+    for eid, states in preds.items():
+        assert np.allclose(states[0]["position"], src[eid].start_position, atol=1e-3)
+        assert all(s["position"][1] == pytest.approx(floor_y) for s in states)
