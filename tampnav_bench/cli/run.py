@@ -119,7 +119,8 @@ def config_from_args(args: argparse.Namespace, **overrides):
         "sample": args.sample, "sample_seed": args.sample_seed,
         "workers": args.workers, "rig": args.rig, "max_decisions": args.max_decisions,
         "step_timeout": args.step_timeout,
-        "data_path": getattr(args, "data_path", None),
+        "data_path": None if getattr(args, "data_path", None) is None else str(
+            Path(args.data_path).expanduser().absolute()),
         "scenes_dir": None if getattr(args, "scenes_dir", None) is None else str(
             Path(args.scenes_dir).resolve()),
         "roles": tuple(getattr(args, "role", None) or ()),
