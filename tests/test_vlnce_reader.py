@@ -493,7 +493,9 @@ def imported_files(tmp_path_factory):
     """VLN-CE files whose scene_id is a Habitat-layout GLB (imported on first use); the floor
     of simple_room is below y = 0, so the floor shift is exercised both ways."""
     pytest.importorskip("tampnav_bench.scenes.importers.habitat_layout")
-    level_for = pytest.importorskip("tampnav_bench.scenes.importers").level_for
+    level_for = getattr(pytest.importorskip("tampnav_bench.scenes.importers"), "level_for", None)
+    if level_for is None:
+        pytest.skip("the mesh importer (importers.level_for) is not merged yet")
     if not SIMPLE_ROOM.is_file():
         pytest.skip("../shared/data/habitat-test-assets not present")
     from tampnav_bench.episodes import frames
