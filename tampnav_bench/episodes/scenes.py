@@ -72,11 +72,12 @@ def resolve_scene(scenes_dir: Path | None, scene_id: str, start_y: float) -> Res
 def _import_level(scenes_dir: Path, scene_id: str, start_y: float) -> ResolvedScene:
     """Find the Habitat mesh and import the storey at ``start_y`` (the importer's contract)."""
     try:
-        from tampnav_bench.scenes.importers import habitat_layout, level_for
+        from tampnav_bench.scenes.importers import habitat_layout
+        files = habitat_layout.resolve_scene(scenes_dir, scene_id)  # SceneError: path tried
+        from tampnav_bench.scenes.importers import level_for
     except ImportError as e:
         raise SceneError(f"scene {scene_id!r}: {scenes_dir / scene_id} is not a tampnav scene "
                          f"and mesh import is not available here ({e})") from None
-    files = habitat_layout.resolve_scene(scenes_dir, scene_id)  # SceneError: the path tried
     # Semantic sidecars (files.semantic_mesh / semantic_annotations) are passed here once
     # import_scene accepts them; mesh-import-v1 takes the navmesh only.
     level = level_for(files.mesh, start_y, navmesh=files.navmesh)
