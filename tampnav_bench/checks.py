@@ -31,20 +31,17 @@ def check_environment(scene: str | None = None) -> None:
 def check_policy(name: str, scene: str = "house-gen-v1-tiny-s0000", steps: int = 3) -> None:
     """Instantiate a registered policy and let it act a few steps on a tiny scene."""
     from tampnav_bench.envs.tampnav_env import TampNavEnv
-    from tampnav_bench.harness.episode import odom_transform, policy_observation
+    from tampnav_bench.harness.episode import policy_observation
     from tampnav_bench.policies.base import EpisodeInfo, PolicyOutput
     from tampnav_bench.policies.registry import make_policy
 
     policy = make_policy(name)
     env = TampNavEnv(scene, semantic="semantic" in policy.requires)
     try:
-        obs, info = env.reset(seed=0)
-        task = env.task
+        obs, info = env.reset(seed=0, options={"privileged": "privileged" in policy.requires})
         policy.reset(EpisodeInfo("check", env.sim.scene.scene_id, "Walk to the goal."), 0)
-        to_odom = odom_transform(task.start, task.start_yaw)
         for step in range(steps):
-            pobs = policy_observation(env, step, obs, info, to_odom, None,
-                                      frozenset(policy.requires))
+            pobs = policy_observation(step, obs, info, None, frozenset(policy.requires))
             out = policy.act(pobs)
             if not isinstance(out, PolicyOutput):
                 raise TypeError(f"policy {name!r}.act returned {type(out).__name__}, "

@@ -61,6 +61,16 @@ class WaypointAction:
 Action = StopAction | PointAction | AtomicAction | WaypointAction
 
 
+@dataclass(frozen=True)
+class InvalidAction:
+    """A decision known to be invalid before it reaches the env.
+
+    E.g. a policy returned no ``PolicyOutput``: a documented no-op that counts as a decision.
+    """
+
+    reason: str
+
+
 def action_space(rig: CameraRig) -> spaces.Dict:
     """The Gymnasium Dict space covering every action family for ``rig``."""
     return spaces.Dict(
@@ -78,6 +88,8 @@ def parse_action(action: Any, rig: CameraRig) -> Action:
     """Typed action from a typed value or the Dict-space form; InvalidActionError otherwise."""
     if isinstance(action, StopAction | AtomicAction | WaypointAction):
         return action
+    if isinstance(action, InvalidAction):
+        raise InvalidActionError(action.reason)
     if isinstance(action, PointAction):
         _check_pixel(action.view, action.u, action.v, rig)
         return action

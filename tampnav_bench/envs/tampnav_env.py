@@ -15,33 +15,47 @@ Observation space (Dict)
 
 Info
     ``intrinsics`` (3, 3) K and ``cam_to_world`` (V, 4, 4) OpenCV poses of the returned
-    observation; ``geodesic_to_goal``; ``outcome`` (the executed low-level action: status,
-    trajectory at ≤ 0.25 m, collisions, sim time); ``invalid_action`` (None or the reason);
-    ``success`` (after STOP); ``episode_id``.
+    observation, ``cam_to_odom`` the same in the odometry frame; ``view_names``; ``elapsed``
+    (simulated seconds); ``geodesic_to_goal``; ``outcome`` (the executed low-level action:
+    status, trajectory at ≤ 0.25 m, collisions, sim time); ``invalid_action`` (None or the
+    reason); ``success`` (after STOP); ``truncation`` (the budget spent, or None);
+    ``privileged`` (only with the ``privileged`` option: goal, geodesic path and distance in
+    the odometry frame, for oracles); ``episode_id``.
 
 Rewards
     Progress: the decrease of the geodesic distance to the goal, in metres, per step; a STOP
     within 3.0 m of the goal adds +5. Invalid actions give 0 and leave the agent in place.
 
 Start and end
-    ``reset(options={"task": NavTask, "scene": name})`` sets a task; without one, a start and
-    a goal ≥ 2 m apart (geodesically) are sampled from ``np_random``. The episode terminates
-    on STOP and is truncated after ``max_decisions`` steps.
+    ``reset(options={"task": NavTask, "scene": name, ...})`` sets a task; without one, a start
+    and a goal ≥ 2 m apart (geodesically) are sampled from ``np_random``. The other options
+    (:class:`~tampnav_bench.envs.task.TaskOptions`) set the budgets, depth noise, the
+    privileged channel and the reference path. The episode terminates on STOP and is
+    truncated after ``max_decisions`` pointing/waypoint/invalid decisions or
+    ``max_atomic_steps`` atomic-action equivalents (VLN-CE's 500), whichever comes first.
+    :meth:`TampNavEnv.score` gives every metric of the episode so far (the task owns it).
 
 Invalid actions
     A pixel outside the image, NaN, an unknown view or kind never crashes the simulator: the
     step returns the same observation, reward 0, ``info["invalid_action"]`` = the reason,
     and counts as a decision.
 
+Snapshots
+    :meth:`TampNavEnv.get_state` / :meth:`TampNavEnv.set_state` cover physics, controller,
+    the RNG streams (``np_random`` and the depth-noise stream), the task and its progress:
+    after a restore the next observation, reward and outcome are bit-identical.
+
 Version history
-    v0: initial release.
+    v0: initial release. Task-owned budgets (``navtask-v1``): atomic actions count towards
+    ``max_atomic_steps``, not ``max_decisions``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from dataclasses import fields as dataclass_fields
 from typing import Any
 
 import gymnasium as gym
@@ -56,7 +70,14 @@ from tampnav_bench.envs.actions import (
     action_space,
     parse_action,
 )
-from tampnav_bench.errors import InvalidActionError
+from tampnav_bench.envs.task import (
+    ENV_OPTION_KEYS,
+    NavigationTask,
+    OdometryFrame,
+    TaskOptions,
+    TaskProgress,
+)
+from tampnav_bench.errors import EpisodeError, InvalidActionError
 from tampnav_bench.metrics import SUCCESS_DISTANCE
 from tampnav_bench.scenes.mjcf import ZFAR_M
 from tampnav_bench.scenes.scene import Scene, get_scene
@@ -69,6 +90,22 @@ DEFAULT_SCENE = "house-gen-v1-tiny-s0000"
 #: Bound of the pose/odometry boxes in metres (any house fits; keeps the spaces finite).
 POSE_LIMIT = 1.0e4
 SUCCESS_BONUS = 5.0
+
+
+@dataclass(frozen=True)
+class EnvState:
+    """An environment snapshot (see :meth:`TampNavEnv.get_state`); values, never mutated."""
+
+    sim: Any
+    task: Any
+    run: Any
+    progress: Any
+    geo: float
+    obs: Any
+    t0: int
+    np_random: dict
+    noise_sigma: float
+    noise_rng: dict | None
 
 
 @dataclass(frozen=True)
@@ -98,6 +135,7 @@ class TampNavEnv(gym.Env):
         semantic: bool = False,
         shadows: bool = False,
         max_decisions: int = 50,
+        max_atomic_steps: int = 500,
         controller: ControllerConfig | None = None,
         render_mode: str | None = None,
         render_images: bool = True,
@@ -111,11 +149,13 @@ class TampNavEnv(gym.Env):
         self._shadows = shadows
         self._controller_cfg = controller
         self.max_decisions = max_decisions
+        self.max_atomic_steps = max_atomic_steps
         self.render_images = render_images
-        #: Optional perturbation of the selected pixel's depth (the depth-noise protocol).
-        self.depth_noise: Callable[[float], float] | None = None
         self._fixed_task = task
         self._task = task
+        self._run: NavigationTask | None = None
+        self._noise_sigma = 0.0
+        self._noise_rng: np.random.Generator | None = None
         self.sim = self._make_sim(scene)
         v, h, w = self._rig.n_views, self._rig.height, self._rig.width
         obs = {
@@ -129,8 +169,8 @@ class TampNavEnv(gym.Env):
         self.observation_space = spaces.Dict(obs)
         self.action_space = action_space(self._rig)
         self._obs: Observation | None = None
-        self._decisions = 0
         self._geo = math.inf
+        self._t0 = 0
 
     def _make_sim(self, scene: Scene | str) -> Simulator:
         return Simulator(scene if isinstance(scene, Scene) else get_scene(scene),
@@ -152,6 +192,16 @@ class TampNavEnv(gym.Env):
         """The current episode's task."""
         return self._task
 
+    @property
+    def frame(self) -> OdometryFrame:
+        """The current episode's odometry frame."""
+        return self._require_run().frame
+
+    def _require_run(self) -> NavigationTask:
+        if self._run is None:
+            raise RuntimeError("call reset() first")
+        return self._run
+
     def _sample_task(self) -> NavTask:
         nav = self.sim.navmap
         comp = nav.largest_component()
@@ -168,9 +218,17 @@ class TampNavEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """Start an episode: ``options`` may carry ``scene`` (id, path or Scene) and ``task``."""
+        """Start an episode (``options``: ``scene``, ``task``, any TaskOptions field).
+
+        ``scene`` is an id, path or Scene; unknown option keys are an error.
+        """
         super().reset(seed=seed)
-        options = options or {}
+        options = dict(options or {})
+        known = set(ENV_OPTION_KEYS) | {f.name for f in dataclass_fields(TaskOptions)}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise EpisodeError(f"unknown reset option(s) {unknown}; known: {sorted(known)}")
+        topts = TaskOptions.from_options(options)
         if "scene" in options:
             new = options["scene"]
             new_id = new.scene_id if isinstance(new, Scene) else str(new)
@@ -183,17 +241,35 @@ class TampNavEnv(gym.Env):
         if task is None and "scene" not in options:
             task = self._fixed_task
         self._task = task or self._sample_task()
+        self._noise_sigma = float(topts.depth_noise_sigma)
+        self._noise_rng = None
+        if self._noise_sigma > 0:
+            nseed = topts.depth_noise_seed
+            if nseed is None:
+                nseed = int(self.np_random.integers(0, 2**63 - 1))
+            self._noise_rng = np.random.default_rng(nseed)
+        self._run = NavigationTask(
+            self.sim.navmap, self._task,
+            max_decisions=topts.max_decisions or self.max_decisions,
+            max_atomic_steps=topts.max_atomic_steps or self.max_atomic_steps,
+            privileged=bool(topts.privileged),
+            reference=None if topts.reference is None else np.asarray(topts.reference, float))
         self.sim.set_pose(self._task.start[0], self._task.start[1], self._task.start_yaw)
-        self._decisions = 0
+        self._t0 = self.sim.sim_steps
         self._geo = self._geodesic_to_goal()
         self._obs = self._observe()
-        return self._obs_dict(), self._info(None, None)
+        info = self._info(None, None)
+        info["truncation"] = None
+        return self._obs_dict(), info
+
+    def _depth_noise(self, d: float) -> float:
+        """The depth-noise protocol on one selected pixel: d·ε, ε ~ N(1, σ²)."""
+        return float(d * self._noise_rng.normal(1.0, self._noise_sigma))
 
     def step(self, action: Any):
         """Execute one decision; invalid actions become a documented no-op (see module doc)."""
-        if self._obs is None:
+        if self._obs is None or self._run is None:
             raise RuntimeError("call reset() before step()")
-        self._decisions += 1
         invalid: str | None = None
         outcome: ActionOutcome | None = None
         terminated = False
@@ -206,8 +282,8 @@ class TampNavEnv(gym.Env):
                 x, y, _ = self.sim.pose()
                 outcome = ActionOutcome(status="stop", trajectory=[(x, y, 0.0)])
             elif isinstance(act, PointAction):
-                lifted = self.sim.pixel_to_world(act.view, act.u, act.v,
-                                                 depth_noise=self.depth_noise)
+                noise = self._depth_noise if self._noise_rng is not None else None
+                lifted = self.sim.pixel_to_world(act.view, act.u, act.v, depth_noise=noise)
                 outcome = self.sim.go_to(lifted)
             elif isinstance(act, AtomicAction):
                 outcome = self.sim.atomic(act.action)
@@ -223,12 +299,24 @@ class TampNavEnv(gym.Env):
                 reward += SUCCESS_BONUS
             if not terminated:
                 self._obs = self._observe()
-        truncated = not terminated and self._decisions >= self.max_decisions
-        info = self._info(outcome, invalid)
+        out_json = None if outcome is None else outcome.to_json()
+        self._run.record(action, out_json, terminated)
+        info = self._info(out_json, invalid)
+        trunc = None if terminated else self._run.truncation()
+        info["truncation"] = trunc
         info["lifted"] = None if lifted is None else [round(float(c), 4) for c in lifted]
         if terminated:
             info["success"] = bool(self._geo < SUCCESS_DISTANCE)
-        return self._obs_dict(), float(reward), terminated, truncated, info
+        return self._obs_dict(), float(reward), terminated, trunc is not None, info
+
+    def score(self, reasoned: Sequence[bool] | None = None) -> dict[str, Any]:
+        """Every metric of the episode so far (see :meth:`NavigationTask.score`)."""
+        return self._require_run().score(reasoned)
+
+    @property
+    def progress(self) -> TaskProgress:
+        """Counters and trajectory of the current episode."""
+        return self._require_run().progress
 
     def _observe(self) -> Observation:
         """Render, or (``render_images=False``, for blind policies) only capture poses."""
@@ -239,55 +327,70 @@ class TampNavEnv(gym.Env):
     def _geodesic_to_goal(self) -> float:
         """Field distance to the goal: exact in line of sight, ≤ ~3 % high behind corners.
 
-        Cheap enough for every step's reward and info; the harness scores with exact values.
+        Cheap enough for every step's reward and info; :meth:`score` uses exact values.
         """
         x, y, _ = self.sim.pose()
-        nav = self.sim.navmap
-        try:
-            field = nav.distance_field(np.array(self._task.goal[:2]))
-        except ValueError:
-            return math.inf
-        return float(field.value(np.array([x, y])))
+        return self._run.geodesic_to_goal((x, y))
 
     def _obs_dict(self) -> dict[str, np.ndarray]:
         o = self._obs
         x, y, yaw = o.pose
-        sx, sy = self._task.start
-        c, s = math.cos(self._task.start_yaw), math.sin(self._task.start_yaw)
-        dx, dy = x - sx, y - sy
-        dyaw = (yaw - self._task.start_yaw + math.pi) % (2 * math.pi) - math.pi
         out = {
             "rgb": o.rgb,
             "depth": np.where(np.isfinite(o.depth), o.depth, np.float32(0.0)),
             "pose": np.array([x, y, yaw], dtype=np.float64),
-            "odometry": np.array([c * dx + s * dy, -s * dx + c * dy, dyaw], dtype=np.float64),
+            "odometry": self._run.frame.pose(x, y, yaw),
         }
         if self._semantic:
             out["semantic"] = o.semantic
         return out
 
-    def _info(self, outcome: ActionOutcome | None, invalid: str | None) -> dict[str, Any]:
-        return {
+    def _info(self, outcome: dict[str, Any] | None, invalid: str | None) -> dict[str, Any]:
+        run = self._run
+        info = {
             "intrinsics": self._obs.intrinsics,
             "cam_to_world": self._obs.cam_to_world,
+            "cam_to_odom": run.frame.camera_poses(self._obs.cam_to_world),
+            "view_names": self._rig.view_names,
+            "elapsed": (self.sim.sim_steps - self._t0) * float(self.sim.model.opt.timestep),
             "geodesic_to_goal": self._geo,
-            "outcome": None if outcome is None else outcome.to_json(),
+            "outcome": outcome,
             "invalid_action": invalid,
-            "decisions": self._decisions,
+            "decisions": run.progress.decisions,
             "episode_id": self._task.episode_id,
         }
+        if run.privileged:
+            info["privileged"] = run.privileged_info(self._obs.pose[:2], self._geo)
+        return info
 
-    def get_state(self) -> tuple[Any, ...]:
+    def get_state(self) -> EnvState:
         """Snapshot for branching rollouts (Two-Level GRPO): restore with :meth:`set_state`."""
-        return (self.sim.get_state(), self._task, self._decisions, self._geo, self._obs,
-                self.np_random.bit_generator.state)
+        run = self._require_run()
+        return EnvState(
+            sim=self.sim.get_state(), task=self._task, run=run, progress=run.progress,
+            geo=self._geo, obs=self._obs, t0=self._t0,
+            np_random=self.np_random.bit_generator.state,
+            noise_sigma=self._noise_sigma,
+            noise_rng=None if self._noise_rng is None else self._noise_rng.bit_generator.state)
 
-    def set_state(self, state: tuple[Any, ...]) -> None:
-        """Restore a snapshot from :meth:`get_state` (next observation/outcome identical)."""
-        sim_state, self._task, self._decisions, self._geo, self._obs, rng = state
-        self.sim.set_state(sim_state)
+    def set_state(self, state: EnvState) -> None:
+        """Restore a snapshot from :meth:`get_state` (next observation/outcome identical).
+
+        The snapshot must come from this environment's current scene.
+        """
+        self.sim.set_state(state.sim)
+        self._task, self._run, self._geo, self._obs = state.task, state.run, state.geo, state.obs
+        self._t0 = state.t0
+        self._run.progress = state.progress
         self.sim.last_obs = self._obs
-        self.np_random.bit_generator.state = rng
+        self.np_random.bit_generator.state = state.np_random
+        self._noise_sigma = state.noise_sigma
+        if state.noise_rng is None:
+            self._noise_rng = None
+        else:
+            if self._noise_rng is None:
+                self._noise_rng = np.random.default_rng()
+            self._noise_rng.bit_generator.state = state.noise_rng
 
     def render(self) -> np.ndarray | None:
         """``rgb_array``: all views side by side (H, V·W, 3)."""

@@ -100,13 +100,17 @@ def episode_seed(run_seed: int, episode_id: str) -> int:
     return int.from_bytes(digest[:8], "little") & 0x7FFF_FFFF_FFFF_FFFF
 
 
-def episode_rngs(run_seed: int, episode_id: str) -> tuple[int, np.random.Generator]:
-    """The policy's seed and the harness's own generator (depth noise), independent streams."""
+def episode_seeds(run_seed: int, episode_id: str) -> tuple[int, np.random.SeedSequence]:
+    """The policy's (and env's) seed and the depth-noise stream's seed, independent streams."""
     ss = np.random.SeedSequence(episode_seed(run_seed, episode_id))
     policy_ss, noise_ss = ss.spawn(2)
-    return int(policy_ss.generate_state(1, np.uint64)[0] & 0x7FFF_FFFF), np.random.default_rng(
-        noise_ss
-    )
+    return int(policy_ss.generate_state(1, np.uint64)[0] & 0x7FFF_FFFF), noise_ss
+
+
+def episode_rngs(run_seed: int, episode_id: str) -> tuple[int, np.random.Generator]:
+    """:func:`episode_seeds` with the noise stream as a generator."""
+    seed, noise_ss = episode_seeds(run_seed, episode_id)
+    return seed, np.random.default_rng(noise_ss)
 
 
 def environment_versions() -> dict[str, str]:

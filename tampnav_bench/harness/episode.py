@@ -1,4 +1,8 @@
-"""One episode: reset the environment on an episode, loop policy ↔ environment, score it.
+"""One episode: reset the environment on an episode, loop policy ↔ environment, record it.
+
+The environment owns the task (budgets, depth noise, privileged channel, scoring: see
+:mod:`tampnav_bench.envs.task`); this loop only passes observations and actions, times the
+policy and writes the record.
 
 Failures stay local: a policy that raises or hangs past ``step_timeout`` fails the episode
 (with the reason); an invalid action fails that step (recorded) and the episode goes on. The
@@ -7,7 +11,6 @@ record carries every metric, the executed trajectory and one entry per decision.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 import traceback
@@ -16,15 +19,17 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from tampnav_bench.envs.actions import (
-    AtomicAction,
-    PointAction,
-    StopAction,
-    WaypointAction,
-)
+from tampnav_bench.envs.actions import InvalidAction
 from tampnav_bench.envs.tampnav_env import NavTask, TampNavEnv
+from tampnav_bench.envs.task import (  # noqa: F401 - atomic_equivalent: re-exported
+    EXACT_GEODESIC_BAND,
+    OdometryFrame,
+    atomic_equivalent,
+    describe_action,
+)
 from tampnav_bench.episodes.schema import Episode
-from tampnav_bench.harness.config import RunConfig, episode_rngs
+from tampnav_bench.harness.config import RunConfig, episode_seeds
+from tampnav_bench.metrics.geometry import densify
 from tampnav_bench.policies.base import (
     EpisodeInfo,
     Policy,
@@ -32,11 +37,6 @@ from tampnav_bench.policies.base import (
     PolicyOutput,
     PrivilegedInfo,
 )
-from tampnav_bench.sim.controller import FORWARD_STEP, TURN_ANGLE
-
-#: Field values (m) for which metrics recompute the exact geodesic: the field over-reads by at
-#: most ~3 %, so outside this band it cannot flip a 3.0 m threshold.
-EXACT_GEODESIC_BAND = (2.85, 3.25)
 
 
 class EpisodeObserver(Protocol):
@@ -87,66 +87,27 @@ def call_with_timeout(fn, arg, timeout: float):
 
 
 def odom_transform(start_xy: tuple[float, float], start_yaw: float) -> np.ndarray:
-    """4×4 world → odometry frame (start pose at the origin, x ahead, y left)."""
-    c, s = math.cos(start_yaw), math.sin(start_yaw)
-    t = np.eye(4)
-    t[:2, :2] = [[c, s], [-s, c]]
-    t[:2, 3] = -t[:2, :2] @ np.asarray(start_xy, dtype=float)
-    return t
+    """4×4 world → odometry frame (the env's :class:`~tampnav_bench.envs.task.OdometryFrame`)."""
+    return OdometryFrame((float(start_xy[0]), float(start_xy[1])), float(start_yaw)).matrix
 
 
-def atomic_equivalent(outcome: dict[str, Any] | None, kind: str) -> int:
-    """How many VLN-CE atomic actions the executed motion amounts to."""
-    if outcome is None:
-        return 1
-    if kind == "atomic" or kind == "stop":
-        return 1
-    fwd = math.ceil(outcome["path_length"] / FORWARD_STEP - 1e-6)
-    turn = math.ceil(outcome["turned"] / TURN_ANGLE - 1e-6)
-    return max(1, fwd + turn)
-
-
-def _describe(act: Any) -> dict[str, Any]:
-    if isinstance(act, PointAction):
-        return {"kind": "point", "view": act.view, "pixel": [act.u, act.v]}
-    if isinstance(act, AtomicAction):
-        return {"kind": "atomic" if act.action else "stop", "atomic": act.action}
-    if isinstance(act, WaypointAction):
-        return {"kind": "waypoint", "waypoint": [act.distance, act.heading]}
-    if isinstance(act, StopAction):
-        return {"kind": "stop"}
-    return {"kind": "invalid", "repr": repr(act)[:200]}
-
-
-def policy_observation(env: TampNavEnv, step: int, obs: dict[str, Any], info: dict[str, Any],
-                       to_odom: np.ndarray, last_outcome: dict[str, Any] | None,
+def policy_observation(step: int, obs: dict[str, Any], info: dict[str, Any],
+                       last_outcome: dict[str, Any] | None,
                        requires: frozenset[str] | set[str]) -> PolicyObservation:
-    """What a policy sees at one decision, in the episode's odometry frame.
+    """What a policy sees at one decision, in the odometry frame (from obs and info only).
 
     Images only if the policy ``requires`` them, the privileged channel only for oracles.
     """
-    x, y, _ = obs["pose"]
-    task = env.task
     needs_images = bool({"rgb", "depth", "semantic"} & set(requires))
     priv = None
     if "privileged" in requires:
-        nav = env.sim.navmap
-        try:
-            path = nav.distance_field(np.array(task.goal[:2])).path_from(
-                np.array([x, y]), tighten=False)
-        except ValueError:
-            path = None
-        pts = np.zeros((0, 3)) if path is None else np.column_stack(
-            [path, np.zeros(len(path))])
-        hom = np.column_stack([pts, np.ones(len(pts))])
-        goal_h = np.array([*task.goal, 1.0])
-        priv = PrivilegedInfo(goal=(to_odom @ goal_h)[:3], path=(hom @ to_odom.T)[:, :3],
-                              geodesic_to_goal=float(info["geodesic_to_goal"]))
+        p = info["privileged"]
+        priv = PrivilegedInfo(goal=p["goal"], path=p["path"],
+                              geodesic_to_goal=p["geodesic_to_goal"])
     return PolicyObservation(
         step=step, odometry=np.array(obs["odometry"], dtype=float),
-        elapsed=float(env.sim.data.time), view_names=env.sim.rig.view_names,
-        intrinsics=info["intrinsics"],
-        cam_to_odom=np.einsum("ij,vjk->vik", to_odom, info["cam_to_world"]),
+        elapsed=info["elapsed"], view_names=info["view_names"],
+        intrinsics=info["intrinsics"], cam_to_odom=info["cam_to_odom"],
         rgb=obs["rgb"] if needs_images else None,
         depth=obs["depth"] if needs_images else None,
         semantic=obs.get("semantic") if "semantic" in requires else None,
@@ -171,7 +132,8 @@ class EpisodeRunner:
     def _env(self, scene_id: str) -> TampNavEnv:
         if self.env is None:
             self.env = TampNavEnv(scene_id, rig=self.cfg.rig, semantic=self.needs_semantic,
-                                  max_decisions=self.cfg.max_decisions + self.cfg.max_atomic_steps,
+                                  max_decisions=self.cfg.max_decisions,
+                                  max_atomic_steps=self.cfg.max_atomic_steps,
                                   render_images=self.needs_images)
         return self.env
 
@@ -189,7 +151,7 @@ class EpisodeRunner:
         t_start = time.perf_counter()
         ep = job.episode
         cfg = self.cfg
-        policy_seed, noise_rng = episode_rngs(cfg.seed, ep.episode_id)
+        policy_seed, noise_seed = episode_seeds(cfg.seed, ep.episode_id)
         start = ep.start_xyz_mj
         # A test-split episode has no goal: the env gets the start as a stand-in (only its
         # reward and privileged channel use it), nothing is scored, oracles are refused below.
@@ -197,33 +159,27 @@ class EpisodeRunner:
         task = NavTask(start=(float(start[0]), float(start[1])), start_yaw=ep.start_yaw_mj,
                        goal=(float(goal[0]), float(goal[1]), float(goal[2])),
                        instruction=ep.instruction.instruction_text, episode_id=ep.episode_id)
+        ref = job.reference_dense if job.reference_dense is not None else (
+            densify(ep.reference_path_mj) if ep.has_goal else None)
+        requires = getattr(self.policy, "requires", frozenset())
         env = self._env(ep.scene_id)
-        if cfg.depth_noise_sigma > 0:
-            sigma = cfg.depth_noise_sigma
-            env.depth_noise = lambda d: float(d * noise_rng.normal(1.0, sigma))
-        else:
-            env.depth_noise = None
-        obs, info = env.reset(seed=policy_seed, options={"scene": ep.scene_id, "task": task})
+        obs, info = env.reset(seed=policy_seed, options={
+            "scene": ep.scene_id, "task": task, "max_decisions": cfg.max_decisions,
+            "max_atomic_steps": cfg.max_atomic_steps,
+            "depth_noise_sigma": cfg.depth_noise_sigma, "depth_noise_seed": noise_seed,
+            "privileged": "privileged" in requires and ep.has_goal, "reference": ref})
         if self.observer is not None:
             self.observer.on_reset(env, ep, obs, info)
-        nav = env.sim.navmap
-        field = nav.distance_field(np.array(goal[:2])) if ep.has_goal else None
-        d0 = float(nav.geodesic(np.array(start[:2]), np.array(goal[:2]))) if ep.has_goal else (
-            math.nan)
-        to_odom = odom_transform(task.start, task.start_yaw)
 
         decisions: list[dict[str, Any]] = []
-        trajectory: list[list[float]] = [[float(start[0]), float(start[1]), 0.0]]
         stop_called = False
         end_reason = "max_decisions"
         error: str | None = None
-        atomic_total = 0
-        collisions = 0
         last_outcome = None
         info_pub = EpisodeInfo(episode_id=ep.episode_id, scene_id=ep.scene_id,
                                instruction=ep.instruction.instruction_text,
                                language=ep.instruction.language or "en-US")
-        if not ep.has_goal and "privileged" in getattr(self.policy, "requires", ()):
+        if not ep.has_goal and "privileged" in requires:
             error, end_reason = "privileged policies need a goal; this episode has none", (
                 "no_goal")
         try:
@@ -237,10 +193,9 @@ class EpisodeRunner:
             error = f"policy reset raised {type(e).__name__}: {e}"
             end_reason = "policy_error"
         step = 0
-        high_level = 0  # pointing/waypoint/invalid decisions; atomic ones count as atomic steps
-        while (error is None and high_level < cfg.max_decisions
-               and atomic_total < cfg.max_atomic_steps):
-            pobs = self._policy_obs(step, obs, info, env, to_odom, last_outcome)
+        while error is None:
+            pobs = policy_observation(step, obs, info, last_outcome,
+                                      getattr(self.policy, "requires", frozenset()))
             t0 = time.perf_counter()
             try:
                 out = call_with_timeout(self.policy.act, pobs, cfg.step_timeout)
@@ -260,20 +215,16 @@ class EpisodeRunner:
                 "pose": [round(float(c), 4) for c in obs["pose"]],
             }
             if not isinstance(out, PolicyOutput):
-                action: Any = out
+                action: Any = InvalidAction(f"policy returned {type(out).__name__}, "
+                                            f"not PolicyOutput")
                 rec.update(kind="invalid", reasoned=False, reasoning=None)
             else:
                 action = out.action
-                rec.update(_describe(action))
+                rec.update(describe_action(action))
                 rec.update(reasoned=bool(out.reasoned), reasoning=out.reasoning)
                 if out.extra:
                     rec["extra"] = out.extra
-            if not isinstance(out, PolicyOutput):
-                obs, _, terminated, _, info = obs, 0.0, False, False, {
-                    **info, "invalid_action": f"policy returned {type(out).__name__}, "
-                                              f"not PolicyOutput", "outcome": None}
-            else:
-                obs, _, terminated, _, info = env.step(action)
+            obs, _, terminated, truncated, info = env.step(action)
             outcome = info.get("outcome")
             rec["invalid"] = info.get("invalid_action")
             if outcome is not None:
@@ -284,12 +235,6 @@ class EpisodeRunner:
                 rec["sim_time"] = outcome["sim_time"]
                 if info.get("lifted") is not None:
                     rec["lifted"] = info["lifted"]
-                collisions += outcome["collisions"]
-                for p in outcome["trajectory"][1:]:
-                    trajectory.append([float(c) for c in p])
-            kind = rec.get("kind", "invalid")
-            high_level += kind != "atomic"
-            atomic_total += atomic_equivalent(outcome, kind)
             decisions.append(rec)
             if self.observer is not None:
                 self.observer.on_step(env, rec, obs, info)
@@ -299,93 +244,58 @@ class EpisodeRunner:
             if terminated:
                 stop_called, end_reason = True, "stop"
                 break
-        if error is None and not stop_called and atomic_total >= cfg.max_atomic_steps:
-            end_reason = "max_atomic_steps"
-        elif error is None and not stop_called and high_level >= cfg.max_decisions:
-            end_reason = "max_decisions"
-        record = self._score(job, env, field, d0, trajectory, decisions, stop_called, end_reason,
-                             error, atomic_total, collisions, time.perf_counter() - t_start)
-        if self.observer is not None:
-            self.observer.on_end(env, record)
-        return record
-
-    def _policy_obs(self, step, obs, info, env, to_odom, last_outcome) -> PolicyObservation:
-        return policy_observation(env, step, obs, info, to_odom, last_outcome,
-                                  getattr(self.policy, "requires", frozenset()))
-
-    def _score(self, job, env, field, d0, trajectory, decisions, stop_called, end_reason, error,
-               atomic_total, collisions, wall) -> dict[str, Any]:
-        from tampnav_bench.metrics import MetricInput, compute_all
-        from tampnav_bench.metrics.geometry import densify
-
-        ep = job.episode
+            if truncated:
+                end_reason = info["truncation"]
+                break
         if not ep.has_goal:
-            return self._unscored(job, env, trajectory, decisions, stop_called, end_reason,
-                                  error, atomic_total, collisions, wall)
-        ref = job.reference_dense if job.reference_dense is not None else densify(
-            ep.reference_path_mj)
-        traj = np.array(trajectory, dtype=float)
-        goal = ep.goal_xyz_mj
-        final = traj[-1, :2]
-        nav = env.sim.navmap
-        goal_xy = np.asarray(goal, dtype=float)[:2]
-
-        def geodesic(p: np.ndarray) -> float:
-            # The field is exact in the open and up to ~3 % high behind corners (never low);
-            # use the exact path length where it can decide a metric: at the final position
-            # (NE, SR) and near the 3 m success threshold (OS).
-            p = np.asarray(p, dtype=float)[:2]
-            v = float(field.value(p))
-            lo, hi = EXACT_GEODESIC_BAND
-            if lo <= v <= hi or np.array_equal(p, final):
-                return float(nav.geodesic(p, goal_xy))
-            return v
-
-        inp = MetricInput(
-            trajectory=traj, reference_path=np.asarray(ref, dtype=float),
-            goal=np.asarray(goal, dtype=float), stop_called=stop_called,
-            decisions=len(decisions), atomic_steps=atomic_total, collisions=collisions,
-            reasoned=tuple(bool(d.get("reasoned")) for d in decisions),
-            geodesic=geodesic, d0=d0,
-        )
-        metrics = compute_all(inp)
-        return {
+            record = self._unscored(job, env, obs, decisions, stop_called, end_reason, error,
+                                    time.perf_counter() - t_start)
+            if self.observer is not None:
+                self.observer.on_end(env, record)
+            return record
+        scored = env.score(tuple(bool(d.get("reasoned")) for d in decisions))
+        record = {
             "episode_id": ep.episode_id,
             "scene_id": ep.scene_id,
             "split": job.split,
             "instruction": ep.instruction.instruction_text,
-            "metrics": metrics,
-            "d0": d0,
+            "metrics": scored["metrics"],
+            "d0": scored["d0"],
             "goal": [float(c) for c in goal],
             "start": [float(c) for c in ep.start_xyz_mj],
             "stop_called": stop_called,
             "end_reason": end_reason,
             "error": error,
-            "trajectory": [[round(c, 4) for c in p] for p in trajectory],
-            "reference": [[round(float(c), 4) for c in p] for p in ref],
+            "trajectory": [[round(c, 4) for c in p] for p in scored["trajectory"]],
+            "reference": [[round(float(c), 4) for c in p] for p in scored["reference"]],
             "decisions": decisions,
-            "wall_time": round(wall, 4),
-            **_source_fields(ep, env),
+            "wall_time": round(time.perf_counter() - t_start, 4),
+            **_source_fields(ep, obs),
         }
+        if self.observer is not None:
+            self.observer.on_end(env, record)
+        return record
 
-    def _unscored(self, job, env, trajectory, decisions, stop_called, end_reason, error,
-                  atomic_total, collisions, wall) -> dict[str, Any]:
+    def _unscored(self, job, env, obs, decisions, stop_called, end_reason, error,
+                  wall) -> dict[str, Any]:
         """Record of an episode without a goal (test split): no metrics, ``scored`` False."""
         ep = job.episode
+        p = env.progress
         return {
             "episode_id": ep.episode_id, "scene_id": ep.scene_id, "split": job.split,
             "instruction": ep.instruction.instruction_text, "scored": False,
-            "metrics": {}, "atomic_steps": atomic_total, "collisions": collisions,
+            "metrics": {}, "atomic_steps": p.atomic_steps, "collisions": p.collisions,
             "start": [float(c) for c in ep.start_xyz_mj], "stop_called": stop_called,
             "end_reason": end_reason, "error": error,
-            "trajectory": [[round(c, 4) for c in p] for p in trajectory],
-            "decisions": decisions, "wall_time": round(wall, 4), **_source_fields(ep, env),
+            "trajectory": [[round(c, 4) for c in q] for q in p.trajectory],
+            "decisions": decisions, "wall_time": round(wall, 4), **_source_fields(ep, obs),
         }
 
 
-def _source_fields(ep: Episode, env: TampNavEnv) -> dict[str, Any]:
-    """Final pose, and for VLN-CE files the file's scene id and the level's floor height."""
-    out: dict[str, Any] = {"final_pose": [round(float(c), 4) for c in env.sim.pose()]}
+def _source_fields(ep: Episode, obs: dict[str, Any]) -> dict[str, Any]:
+    """Final pose (the last observation's: no action moves the agent after it), and for
+    VLN-CE files the file's scene id and the level's floor height."""
+    out: dict[str, Any] = {"final_pose": [round(float(c), 4) for c in obs["pose"]]}
     if "source_scene_id" in ep.extra:
         out["source_scene_id"] = ep.extra["source_scene_id"]
         out["floor_y"] = ep.extra["floor_y"]

@@ -98,3 +98,19 @@ class Policy(Protocol):
 
     def act(self, obs: PolicyObservation) -> PolicyOutput:
         """Choose the next action."""
+
+
+@runtime_checkable
+class SnapshotPolicy(Policy, Protocol):
+    """Optional extension: a policy whose episode state can be saved and restored.
+
+    The whole state (memory, RNG, backend), so branching rollouts (``tampnav_bench.align``)
+    can try several candidate actions from one decision. ``set_state(get_state())`` must
+    make the next ``act`` answer exactly as it would have without the detour.
+    """
+
+    def get_state(self) -> Any:
+        """An opaque snapshot (never mutated afterwards)."""
+
+    def set_state(self, state: Any) -> None:
+        """Restore a snapshot from :meth:`get_state`."""

@@ -145,6 +145,14 @@ class AnchorTrajectoryMemory:
         """Forget everything (new episode)."""
         self._records = []
 
+    def get_state(self) -> tuple[StepRecord, ...]:
+        """Snapshot (records are immutable, so a tuple of them is one)."""
+        return tuple(self._records)
+
+    def set_state(self, state: tuple[StepRecord, ...]) -> None:
+        """Restore a snapshot from :meth:`get_state`."""
+        self._records = list(state)
+
     @property
     def records(self) -> tuple[StepRecord, ...]:
         """Everything remembered, oldest first."""

@@ -190,6 +190,29 @@ class TampNavPolicy:
         self.backend.reset(episode, seed)
         self._failures = 0
 
+    def get_state(self) -> dict[str, Any]:
+        """Snapshot of the episode state: AT-Mem, failure count, backend state."""
+        get = getattr(self.backend, "get_state", None)
+        return {"episode": self.episode, "memory": self.memory.get_state(),
+                "failures": self._failures, "backend": get() if callable(get) else None}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a snapshot from :meth:`get_state`."""
+        self.episode = state["episode"]
+        self.memory.set_state(state["memory"])
+        self._failures = state["failures"]
+        if state["backend"] is not None:
+            self.backend.set_state(state["backend"])
+
+    def set_sample_stream(self, stream: int) -> None:
+        """Draw the next answers from sample stream ``stream`` (0: the default).
+
+        For candidates of one decision; only backends that sample (openai) use it.
+        """
+        setter = getattr(self.backend, "set_sample_stream", None)
+        if callable(setter):
+            setter(stream)
+
     # ------------------------------------------------------------------- prompt
 
     def build_request(self, obs: PolicyObservation) -> DecisionRequest:

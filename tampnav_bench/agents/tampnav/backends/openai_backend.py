@@ -110,6 +110,7 @@ class OpenAIBackend:
         self.send_seed = send_seed
         self.requires = frozenset({"rgb", "depth"})
         self._seed = 0
+        self._stream = 0
         self._png: dict[str, str] = {}
 
     def __repr__(self) -> str:
@@ -126,7 +127,20 @@ class OpenAIBackend:
     def reset(self, episode: EpisodeInfo, seed: int) -> None:
         """New episode: new seed, empty image cache."""
         self._seed = int(seed)
+        self._stream = 0
         self._png = {}
+
+    def get_state(self) -> dict[str, Any]:
+        """Snapshot (episode seed, sample stream, image cache)."""
+        return {"seed": self._seed, "stream": self._stream, "png": dict(self._png)}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a snapshot from :meth:`get_state`."""
+        self._seed, self._stream, self._png = state["seed"], state["stream"], dict(state["png"])
+
+    def set_sample_stream(self, stream: int) -> None:
+        """Offset the request seeds so candidates of one decision sample differently."""
+        self._stream = int(stream)
 
     def close(self) -> None:
         """Nothing is held open between requests."""
@@ -161,7 +175,8 @@ class OpenAIBackend:
             "temperature": self.temperature,
         }
         if self.send_seed:
-            body["seed"] = (self._seed + 1009 * request.step + request.attempt) % (1 << 31)
+            body["seed"] = (self._seed + 1009 * request.step + request.attempt
+                            + 7919 * self._stream) % (1 << 31)
         if self.response_format == "json_object":
             body["response_format"] = {"type": "json_object"}
         elif self.response_format == "json_schema":

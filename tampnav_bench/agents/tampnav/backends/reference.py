@@ -43,6 +43,7 @@ Rules, per decision:
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -135,6 +136,15 @@ class ReferenceBackend:
         self.last_target: np.ndarray | None = None
         self.last_door = False
         self.last_anchor: np.ndarray | None = None
+
+    def get_state(self) -> dict[str, Any]:
+        """Snapshot of the per-episode state (a deep copy: lists and arrays mutate)."""
+        return copy.deepcopy({k: v for k, v in vars(self).items()
+                              if k not in ("settings", "requires")})
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a snapshot from :meth:`get_state`."""
+        vars(self).update(copy.deepcopy(state))
 
     def describe(self) -> dict[str, Any]:
         """Settings for config.json."""
