@@ -62,3 +62,37 @@ class Garbage(FloorWalker):
         if obs.step == 1:
             return PolicyOutput(PointAction(view=0, u=9999, v=10))
         return PolicyOutput(StopAction())
+
+
+class SnapshotWalker:
+    """Points at a random floor pixel on a per-(seed, step, stream) generator; a SnapshotPolicy
+    for the branching-rollout tests (stops at decision ``n``)."""
+
+    requires = frozenset({"depth"})
+    version = "snapshot-walker-test"
+
+    def __init__(self, n: int = 3) -> None:
+        self.n = n
+        self.seed, self.stream = 0, 0
+
+    def reset(self, episode, seed):
+        self.seed, self.stream = seed, 0
+
+    def get_state(self):
+        return (self.seed, self.stream)
+
+    def set_state(self, state):
+        self.seed, self.stream = state
+
+    def set_sample_stream(self, j):
+        self.stream = j
+
+    def act(self, obs):
+        if obs.step >= self.n:
+            return PolicyOutput(StopAction())
+        rng = np.random.default_rng([self.seed, obs.step, self.stream])
+        w = obs.depth.shape[2]
+        think = bool(rng.integers(0, 2))
+        return PolicyOutput(PointAction(view=int(rng.integers(0, 4)),
+                                        u=int(rng.integers(w // 5, 4 * w // 5)), v=250),
+                            reasoned=think, reasoning="why" if think else None)

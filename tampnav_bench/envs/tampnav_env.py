@@ -313,6 +313,11 @@ class TampNavEnv(gym.Env):
         """Every metric of the episode so far (see :meth:`NavigationTask.score`)."""
         return self._require_run().score(reasoned)
 
+    def clearance(self, points: np.ndarray) -> float:
+        """Minimum navmap clearance (agent centre → obstacle, m) over (N, ≥2) world points."""
+        pts = np.asarray(points, dtype=float).reshape(len(points), -1)[:, :2]
+        return float(self.sim.navmap.clearance(pts).min())
+
     @property
     def progress(self) -> TaskProgress:
         """Counters and trajectory of the current episode."""

@@ -11,13 +11,17 @@ It answers ``/v1/chat/completions`` from the step in the prompt's current STI (o
 "step N" header): a point at the lower centre of a view (cycling front, left, right) with a
 ``think`` every third step, ``{"action": "stop"}`` from step ``--stop-at``; every
 ``--garbage-every``-th step it answers prose (a format failure, retried once by the agent);
-after ``--hang-after`` requests it stops answering (the agent times out). No model involved.
+after ``--hang-after`` requests it stops answering (the agent times out). With
+``temperature`` > 0 the point is jittered (±100 px across, ±40 px down) by a generator seeded
+from the request's ``seed``, so candidates sampled on distinct seeds differ (as a served
+model's temperature sampling) and equal seeds answer alike. No model involved.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import random
 import re
 import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -41,8 +45,13 @@ def answer(body: dict[str, Any], *, garbage_every: int, stop_at: int) -> str:
         return "I think the best move is to go left towards the sofa."
     if step >= stop_at:
         return json.dumps({"action": "stop", "think": f"Step {step}: I believe I arrived."})
+    u, v = 140, 230
+    if float(body.get("temperature") or 0.0) > 0:
+        rng = random.Random(int(body.get("seed", 0)))
+        u = min(279, max(0, u + rng.randint(-100, 100)))
+        v = min(279, max(0, v + rng.randint(-40, 40)))
     out: dict[str, Any] = {"action": "point", "view": ("front", "left", "right")[step % 3],
-                           "u": 140, "v": 230}
+                           "u": u, "v": v}
     if step % 3 == 0:
         out["think"] = f"Step {step}: the floor ahead looks open."
     return json.dumps(out)

@@ -1,0 +1,145 @@
+"""``align``: Two-Level GRPO rollouts for external trainers, and the CPU demonstration.
+
+Subcommands::
+
+    tampnav-bench align rollout --policy tampnav --backend openai --model M --groups N --out DIR
+        G multi-branch trajectories per instruction (M candidates per decision from the
+        model's temperature sampling), written in the documented format
+        (tampnav_bench.align.format; README "Align"); resumable.
+    tampnav-bench align train --variant full|no-guidance|trajectory-only --seed S --out DIR
+        Train the small torch pointer policy with Two-Level GRPO (needs the [align] extra).
+    tampnav-bench align report --runs DIR... --out reports/align
+        Learning-dynamics figure + CSV over runs, and val_unseen SR of trained vs untrained.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from tampnav_bench.errors import TampNavError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``align`` and its subcommands."""
+    p = sub.add_parser("align", help="Two-Level GRPO rollouts and training",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    asub = p.add_subparsers(dest="align_command", required=True)
+
+    r = asub.add_parser("rollout", help="write multi-branch rollout groups for a trainer")
+    r.add_argument("--policy", default="tampnav")
+    r.add_argument("--backend", default="openai")
+    r.add_argument("--model", default=None)
+    r.add_argument("--base-url", default=None)
+    r.add_argument("--temperature", type=float, default=0.7,
+                   help="sampling temperature of the candidates (paper: 0.7)")
+    r.add_argument("--benchmark", default="r2r-proc-v1")
+    r.add_argument("--split", default="train")
+    r.add_argument("--groups", type=int, default=1, help="instructions (one group each)")
+    r.add_argument("--trajectories", type=int, default=8, help="G per instruction")
+    r.add_argument("--candidates", type=int, default=4, help="M per decision")
+    r.add_argument("--max-steps", type=int, default=24)
+    r.add_argument("--iteration", type=int, default=0, help="training iteration k (β_k)")
+    r.add_argument("--no-guidance", action="store_true",
+                   help="continue with the first sample instead of guided sampling")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--sample-seed", type=int, default=0, help="seed of the episode choice")
+    r.add_argument("--out", type=Path, required=True)
+    r.set_defaults(func=_rollout)
+
+    t = asub.add_parser("train", help="train the CPU pointer policy with Two-Level GRPO")
+    t.add_argument("--variant", default="full")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--iterations", type=int, default=50)
+    t.add_argument("--groups", type=int, default=8)
+    t.add_argument("--candidates", type=int, default=4)
+    t.add_argument("--max-steps", type=int, default=6)
+    t.add_argument("--out", type=Path, required=True)
+    t.set_defaults(func=_train)
+
+    a = asub.add_parser("report", help="learning-dynamics figure and trained-vs-untrained SR")
+    a.add_argument("--runs", type=Path, nargs="+", required=True)
+    a.add_argument("--out", type=Path, default=Path("reports/align"))
+    a.add_argument("--eval-limit", type=int, default=None)
+    a.set_defaults(func=_report)
+
+
+def _rollout(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from tampnav_bench.align.format import RolloutWriter, tampnav_context
+    from tampnav_bench.align.rollout import RolloutConfig, rollout_group
+    from tampnav_bench.envs.tampnav_env import TampNavEnv
+    from tampnav_bench.episodes.benchmarks import get_benchmark
+    from tampnav_bench.harness.run import ensure_scenes
+    from tampnav_bench.policies.registry import make_policy
+
+    kwargs = {}
+    if args.policy == "tampnav":
+        kwargs = {"backend": args.backend, "temperature": args.temperature}
+        if args.backend == "openai":
+            if not args.model:
+                raise TampNavError("align rollout --backend openai needs --model")
+            kwargs.update(model=args.model, base_url=args.base_url)
+    policy = make_policy(args.policy, **kwargs)
+    cfg = RolloutConfig(groups=args.trajectories, candidates=args.candidates,
+                        max_steps=args.max_steps, guided=not args.no_guidance, seed=args.seed)
+    bench = get_benchmark(args.benchmark)
+    eps = bench.episodes(args.split)
+    gt = bench.ground_truth(args.split)
+    pick = np.random.default_rng(args.sample_seed).permutation(len(eps))[: args.groups]
+    chosen = [eps[i] for i in sorted(pick)]
+    describe = getattr(type(policy), "describe_config", None)
+    settings = {"benchmark": args.benchmark, "split": args.split, "policy": args.policy,
+                "policy_config": describe(**kwargs) if callable(describe) else kwargs,
+                "rollout": cfg.to_json(), "iteration": args.iteration,
+                "sample_seed": args.sample_seed}
+    writer = RolloutWriter(args.out, settings, cfg.rewards)
+    done = writer.done()
+    ensure_scenes([e.scene_id for e in chosen], progress=False)
+    context = tampnav_context if hasattr(policy, "build_request") else None
+    env = None
+    try:
+        for ep in chosen:
+            if str(ep.episode_id) in done:
+                continue
+            if env is None:
+                env = TampNavEnv(ep.scene_id, semantic="semantic" in policy.requires,
+                                 max_decisions=args.max_steps)
+            ref = (np.asarray(gt[ep.episode_id].locations_mj) if ep.episode_id in gt
+                   else None)
+            group = rollout_group(env, policy, ep, cfg, iteration=args.iteration,
+                                  reference=ref, context=context)
+            writer.append(group)
+            n = sum(len(t["steps"]) for t in group["trajectories"])
+            print(f"group {ep.episode_id}: {len(group['trajectories'])} trajectories, "
+                  f"{n} steps, mean R_global "
+                  f"{np.mean([t['reward_global']['total'] for t in group['trajectories']]):.3f}",
+                  flush=True)
+    finally:
+        if env is not None:
+            env.close()
+        close = getattr(policy, "close", None)
+        if callable(close):
+            close()
+    print(f"wrote {writer.lines}")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from tampnav_bench.align.train import TrainConfig, train
+
+    cfg = TrainConfig(variant=args.variant, seed=args.seed, iterations=args.iterations,
+                      groups=args.groups, candidates=args.candidates, max_steps=args.max_steps)
+    path = train(cfg, args.out)
+    print(f"wrote {path}")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from tampnav_bench.align.report import write_report
+
+    paths = write_report(args.runs, args.out, eval_limit=args.eval_limit)
+    print(json.dumps([str(p) for p in paths], indent=1))
+    return 0
