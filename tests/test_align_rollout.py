@@ -49,6 +49,38 @@ def _episode(i=0, seed=0):
         info={"geodesic_distance": float(nav.geodesic(a, b))})
 
 
+def write_bench(root: Path, splits: dict) -> Path:
+    """A benchmark folder on the tiny scenes: {split: episodes}, ground truth = reference."""
+    import hashlib
+
+    from tampnav_bench.episodes.frames import mujoco_to_habitat_pos
+    from tampnav_bench.episodes.io import write_episodes, write_ground_truth
+    from tampnav_bench.episodes.schema import GroundTruth
+    from tampnav_bench.metrics import densify
+
+    root.mkdir(parents=True)
+
+    def sha(name):
+        return hashlib.sha256((root / name).read_bytes()).hexdigest()
+
+    manifest = {"benchmark_id": "tiny-align-v1", "style": "r2r", "version": 1, "splits": {}}
+    for split, eps in splits.items():
+        write_episodes(root / f"{split}.json.gz", eps)
+        gts = {}
+        for ep in eps:
+            dense = densify(np.asarray(ep.reference_path_mj))
+            gts[ep.episode_id] = GroundTruth(
+                actions=(1,) * (len(dense) - 1) + (0,), forward_steps=len(dense) - 1,
+                locations=tuple(map(tuple, mujoco_to_habitat_pos(dense))))
+        write_ground_truth(root / f"{split}_gt.json.gz", gts)
+        manifest["splits"][split] = {
+            "file": f"{split}.json.gz", "gt_file": f"{split}_gt.json.gz",
+            "file_sha256": sha(f"{split}.json.gz"), "gt_file_sha256": sha(f"{split}_gt.json.gz"),
+            "houses": sorted({e.scene_id for e in eps}), "n_episodes": len(eps)}
+    (root / "benchmark.json").write_text(json.dumps(manifest))
+    return root
+
+
 @pytest.fixture(scope="module")
 def env():
     e = TampNavEnv(SCENE, max_decisions=6)
@@ -141,31 +173,7 @@ def test_pointer_policy_snapshot_replays_a_candidate(env):
 @pytest.mark.slow
 def test_align_rollout_against_the_local_openai_server(tmp_path):
     """`align rollout` → real HTTP on 127.0.0.1 → a group file the loader reads back."""
-    import hashlib
-
-    from tampnav_bench.episodes.frames import mujoco_to_habitat_pos
-    from tampnav_bench.episodes.io import write_episodes, write_ground_truth
-    from tampnav_bench.episodes.schema import GroundTruth
-    from tampnav_bench.metrics import densify
-
-    root = tmp_path / "bench"
-    root.mkdir()
-    ep = _episode(7, seed=5)
-    write_episodes(root / "train.json.gz", [ep])
-    dense = densify(np.asarray(ep.reference_path_mj))
-    write_ground_truth(root / "train_gt.json.gz", {ep.episode_id: GroundTruth(
-        actions=(1,) * (len(dense) - 1) + (0,), forward_steps=len(dense) - 1,
-        locations=tuple(map(tuple, mujoco_to_habitat_pos(dense))))})
-
-    def sha(name):
-        return hashlib.sha256((root / name).read_bytes()).hexdigest()
-
-    (root / "benchmark.json").write_text(json.dumps({
-        "benchmark_id": "tiny-align-v1", "style": "r2r", "version": 1,
-        "splits": {"train": {"file": "train.json.gz", "gt_file": "train_gt.json.gz",
-                             "file_sha256": sha("train.json.gz"),
-                             "gt_file_sha256": sha("train_gt.json.gz"),
-                             "houses": [SCENE], "n_episodes": 1}}}))
+    root = write_bench(tmp_path / "bench", {"train": [_episode(7, seed=5)]})
     env = {**os.environ, "MUJOCO_GL": "egl"}
     server = subprocess.Popen(
         [sys.executable, "-m", "tampnav_bench.agents.tampnav.devserver", "--port", "0",

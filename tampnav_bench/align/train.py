@@ -173,14 +173,15 @@ def train(cfg: TrainConfig, out: Path, *, progress: bool = True) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cfg_path = out / "train_config.json"
-    if cfg_path.is_file():
+    new = cfg.to_json()
+    if cfg_path.is_file():  # resuming; more (or fewer) iterations is the same run
         old = json.loads(cfg_path.read_text())
-        if old != cfg.to_json():
-            diff = sorted(k for k in old if old.get(k) != cfg.to_json().get(k))
+        diff = sorted(k for k in set(old) | set(new)
+                      if k != "iterations" and old.get(k) != new.get(k))
+        if diff:
             raise TampNavError(f"{out} holds a run with another config (differs in {diff}); "
                                f"use another --out")
-    else:
-        cfg_path.write_text(json.dumps(cfg.to_json(), indent=1, sort_keys=True) + "\n")
+    cfg_path.write_text(json.dumps(new, indent=1, sort_keys=True) + "\n")
     cfg.rewards.write(out)
     torch.set_num_threads(1)
     torch.manual_seed(cfg.seed)
