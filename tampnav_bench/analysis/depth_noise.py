@@ -1,8 +1,8 @@
 """The depth-noise sweep (paper §4.4): d̃ = D(u, v)·ε, ε ~ N(1, σ²), on the selected pixel only.
 
 :func:`run_sweep` runs the harness once per σ into ``<out>/sigma_<σ>/`` with configs that are
-equal except for ``depth_noise_sigma`` (same episodes, same policy seeds: the harness draws
-the noise from its own stream, :func:`tampnav_bench.harness.config.episode_rngs`), σ = 0
+equal except for ``depth_noise_sigma`` (same episodes, same policy seeds: the env draws the
+noise from its own stream, seeded by :func:`tampnav_bench.harness.config.episode_seeds`), σ = 0
 always included as the reference. Run folders are reused, so an interrupted sweep resumes.
 :func:`noise_table` compares every σ with σ = 0 on the episodes all runs share: the mean of
 each metric and Δ against σ = 0 with a paired bootstrap CI (:mod:`.stats`).
