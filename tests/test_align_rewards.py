@@ -203,3 +203,13 @@ def test_grpo_kl_term():
     assert lp.grad is not None and torch.isfinite(lp.grad).all()
     with pytest.raises(ValueError, match="logp_ref"):
         grpo_loss(lp, lp.detach(), adv, beta=0.1)
+
+
+def test_core_align_modules_do_not_import_torch():
+    import subprocess
+    import sys
+
+    code = ("import sys; from tampnav_bench.cli.main import build_parser; build_parser(); "
+            "import tampnav_bench.align.rollout, tampnav_bench.align.format; "
+            "assert 'torch' not in sys.modules, 'torch imported eagerly'")
+    subprocess.run([sys.executable, "-c", code], check=True)

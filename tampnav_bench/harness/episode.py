@@ -293,8 +293,10 @@ class EpisodeRunner:
 
 
 def _source_fields(ep: Episode, obs: dict[str, Any]) -> dict[str, Any]:
-    """Final pose (the last observation's: no action moves the agent after it), and for
-    VLN-CE files the file's scene id and the level's floor height."""
+    """Final pose, and for VLN-CE files the file's scene id and the level's floor height.
+
+    The pose is the last observation's: no action moves the agent after it.
+    """
     out: dict[str, Any] = {"final_pose": [round(float(c), 4) for c in obs["pose"]]}
     if "source_scene_id" in ep.extra:
         out["source_scene_id"] = ep.extra["source_scene_id"]
