@@ -67,6 +67,7 @@ def test_train_resume_evaluate_and_report(bench, tmp_path):
                                        "eval_val_unseen.csv", "summary.json"]
     s = json.loads((tmp_path / "rep" / "summary.json").read_text())
     assert {r["variant"] for r in s["evaluation"]} == {"full", "trajectory-only"}
+    assert s["smoothed_at_last_common_iteration"]["full"]["iteration"] == 2
 
 
 def test_variants_map_to_rollout_settings(bench):

@@ -53,16 +53,26 @@ def smooth(x: np.ndarray, k: int = SMOOTH) -> np.ndarray:
 
 
 def curves(runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Per variant: iterations, per-seed raw and smoothed success reward (common length)."""
+    """Per variant: per-seed raw and smoothed success reward, NaN-padded to the longest run.
+
+    ``n_common`` is the length every seed reached (the mean ± sd over all seeds stops there).
+    """
     by: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for r in runs:
         by[r["config"]["variant"]].append(r)
     out = {}
     for v, rs in by.items():
-        n = min(len(r["rows"]) for r in rs)
-        raw = np.array([[float(row["success_reward"]) for row in r["rows"][:n]] for r in rs])
+        lens = [len(r["rows"]) for r in rs]
+        n = max(lens)
+        raw = np.full((len(rs), n), np.nan)
+        sm = np.full((len(rs), n), np.nan)
+        for i, r in enumerate(rs):
+            x = np.array([float(row["success_reward"]) for row in r["rows"]])
+            raw[i, : len(x)] = x
+            sm[i, : len(x)] = smooth(x)
         out[v] = {"seeds": [r["config"]["seed"] for r in rs], "iterations": np.arange(n),
-                  "raw": raw, "smoothed": np.array([smooth(x) for x in raw])}
+                  "raw": raw, "smoothed": sm, "n_common": min(lens),
+                  "n_seeds": (~np.isnan(raw)).sum(axis=0)}
     return out
 
 
@@ -108,7 +118,12 @@ def evaluation(runs: list[dict[str, Any]], limit: int | None = None) -> list[dic
         m0, lo0, hi0 = bootstrap_mean_ci(a)
         m1, lo1, hi1 = bootstrap_mean_ci(b)
         d = paired_bootstrap_diff(a, b)
-        rows.append({"variant": v, "n": len(ids), "sr_untrained": m0, "sr_untrained_lo": lo0,
+        seeds = sorted({i.split("/")[0] for i in ids})
+        by_seed = " ".join(
+            f"{sd}:{np.mean([trained[v][i] for i in ids if i.startswith(sd + '/')]):.3f}"
+            for sd in seeds)
+        rows.append({"variant": v, "n": len(ids), "sr_trained_by_seed": by_seed,
+                     "sr_untrained": m0, "sr_untrained_lo": lo0,
                      "sr_untrained_hi": hi0, "sr_trained": m1, "sr_trained_lo": lo1,
                      "sr_trained_hi": hi1, "delta": d.delta, "delta_lo": d.lo,
                      "delta_hi": d.hi, "p_value": d.p_value})
@@ -126,9 +141,15 @@ def plot(cv: dict[str, dict[str, Any]], ev: list[dict[str, Any]], path: Path,
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.2), gridspec_kw={"width_ratios": [3, 2]})
     for v in [v for v in ORDER if v in cv]:
         c = cv[v]
-        m, sd = c["smoothed"].mean(0), c["smoothed"].std(0)
-        line, = ax.plot(c["iterations"], m, label=f"{LABELS[v]} ({len(c['seeds'])} seeds)")
-        ax.fill_between(c["iterations"], m - sd, m + sd, color=line.get_color(), alpha=0.2)
+        k = c["n_common"]
+        m, sd = np.nanmean(c["smoothed"], 0), np.nanstd(c["smoothed"], 0)
+        it = c["iterations"]
+        line, = ax.plot(it[:k], m[:k], label=f"{LABELS[v]} (seeds: {len(c['seeds'])})")
+        ax.fill_between(it[:k], m[:k] - sd[:k], m[:k] + sd[:k], color=line.get_color(),
+                        alpha=0.2)
+        if len(it) > k:  # the seeds that ran longer, dashed (fewer seeds)
+            ax.plot(it[k - 1:], m[k - 1:], "--", color=line.get_color(), lw=1,
+                    label=f"  same, seeds that ran on (n = {int(c['n_seeds'][-1])})")
     ax.set_xlabel("training iteration (one instruction × G trajectories)")
     ax.set_ylabel(f"success reward r_suc (moving avg {SMOOTH})")
     ax.set_title("Learning dynamics (mean ± sd over seeds)")
@@ -166,14 +187,15 @@ def write_report(folders: Sequence[Path], out: Path, *, eval_limit: int | None =
     with curve_csv.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["variant", "iteration", "mean_smoothed", "sd_smoothed", "mean_raw",
-                    "n_seeds", *[f"raw_seed{i}" for i in range(3)]])
+                    "n_seeds", "seeds", "raw_per_seed"])
         for v in [v for v in ORDER if v in cv]:
             c = cv[v]
             for i in c["iterations"]:
-                raw = [f"{x:.4f}" for x in c["raw"][:, i]]
-                w.writerow([v, int(i), f"{c['smoothed'][:, i].mean():.4f}",
-                            f"{c['smoothed'][:, i].std():.4f}", f"{c['raw'][:, i].mean():.4f}",
-                            len(c["seeds"]), *raw])
+                col = c["raw"][:, i]
+                w.writerow([v, int(i), f"{np.nanmean(c['smoothed'][:, i]):.4f}",
+                            f"{np.nanstd(c['smoothed'][:, i]):.4f}", f"{np.nanmean(col):.4f}",
+                            int(c["n_seeds"][i]), " ".join(map(str, c["seeds"])),
+                            " ".join("" if np.isnan(x) else f"{x:.4f}" for x in col)])
     ev_csv = out / "eval_val_unseen.csv"
     with ev_csv.open("w", newline="") as f:
         w = csv.DictWriter(f, list(ev[0]) if ev else ["variant"])
@@ -189,8 +211,12 @@ def write_report(folders: Sequence[Path], out: Path, *, eval_limit: int | None =
     summary = out / "summary.json"
     summary.write_text(json.dumps({
         "runs": [str(r["folder"]) for r in runs], "caption": caption, "smooth": SMOOTH,
-        "final_smoothed": {v: {"mean": float(c["smoothed"][:, -1].mean()),
-                               "sd": float(c["smoothed"][:, -1].std()),
-                               "iterations": len(c["iterations"])} for v, c in cv.items()},
+        "smoothed_at_last_common_iteration": {
+            v: {"iteration": c["n_common"] - 1,
+                "first": float(np.nanmean(c["smoothed"][:, 0])),
+                "mean": float(np.nanmean(c["smoothed"][:, c["n_common"] - 1])),
+                "sd": float(np.nanstd(c["smoothed"][:, c["n_common"] - 1])),
+                "seeds": c["seeds"]} for v, c in cv.items()},
+        "trained_iterations": {str(r["folder"]): len(r["rows"]) for r in runs},
         "evaluation": ev}, indent=1))
     return [fig, curve_csv, ev_csv, summary]
