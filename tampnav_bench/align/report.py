@@ -76,6 +76,16 @@ def curves(runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return out
 
 
+#: Untrained results by everything they depend on (the variant does not: same init, same
+#: unbranched evaluation), so one initialisation is evaluated once per seed.
+_UNTRAINED: dict[tuple, dict[str, float]] = {}
+
+
+def _untrained_key(cfg: dict[str, Any], limit: int | None) -> tuple:
+    return tuple(cfg[k] for k in ("seed", "max_steps", "benchmark", "eval_split", "house_size",
+                                  "max_geodesic", "version")) + (limit,)
+
+
 def _eval_cached(run: dict[str, Any], which: str, limit: int | None) -> dict[str, float]:
     from tampnav_bench.align.rewards import RewardConfig
     from tampnav_bench.align.train import TrainConfig, evaluate
@@ -89,6 +99,10 @@ def _eval_cached(run: dict[str, Any], which: str, limit: int | None) -> dict[str
     ckpt = f / "checkpoint.pt"
     it = len(run["rows"]) - 1
     key = f"{which}:{it if which == 'trained' else 'init'}:{limit}"
+    ukey = _untrained_key(run["config"], limit)
+    if which == "untrained" and key not in data and ukey in _UNTRAINED:
+        data[key] = _UNTRAINED[ukey]
+        cache.write_text(json.dumps(data, indent=1, sort_keys=True))
     if key not in data:
         res = {}
         for s in EVAL_SEEDS:
@@ -96,6 +110,8 @@ def _eval_cached(run: dict[str, Any], which: str, limit: int | None) -> dict[str
             res.update({f"{s}/{k}": v for k, v in ep.items()})
         data[key] = res
         cache.write_text(json.dumps(data, indent=1, sort_keys=True))
+    if which == "untrained":
+        _UNTRAINED[ukey] = data[key]
     return data[key]
 
 
