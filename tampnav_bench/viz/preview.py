@@ -15,7 +15,15 @@ ROOM_COLOURS = {
 
 
 def _default_pose(scene, navmap) -> tuple[float, float, float]:
-    """A navigable point near the centre of the largest non-hallway room, facing +x."""
+    """A navigable point near the centre of the largest non-hallway room, facing +x.
+
+    Scenes without rooms (imported meshes): the most open cell of the largest component.
+    """
+    if not scene.spec.rooms:
+        d = np.where(navmap.components == navmap.largest_component(), navmap.obstacle_dist, -1)
+        iy, ix = np.unravel_index(int(np.argmax(d)), d.shape)
+        p = navmap.cell_to_world(int(iy), int(ix))
+        return float(p[0]), float(p[1]), 0.0
     rooms = sorted(scene.spec.rooms, key=lambda r: -_area(r.polygon) * (r.type != "hallway"))
     xy = np.array(rooms[0].polygon)
     c = (xy.min(axis=0) + xy.max(axis=0)) / 2
@@ -29,8 +37,28 @@ def _area(poly) -> float:
     return 0.5 * abs(float(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1))))
 
 
-def draw_topdown(ax, scene, navmap, *, labels: bool = True, objects: bool = True) -> None:
-    """Rooms (fill by type), walls, doors, navigable area and object boxes on ``ax``."""
+def collision_boxes(model) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """XY extents of the axis-aligned group-3 obstacle boxes of a model (imported scenes)."""
+    import mujoco
+
+    from tampnav_bench.sim.agent import GROUP_COLLISION
+
+    out = []
+    for i in range(model.ngeom):
+        if (model.geom_group[i] == GROUP_COLLISION and model.geom_contype[i] == 1
+                and model.geom_type[i] == mujoco.mjtGeom.mjGEOM_BOX):
+            (x, y, _), (hx, hy, _) = model.geom_pos[i], model.geom_size[i]
+            out.append(((x - hx, y - hy), (x + hx, y + hy)))
+    return out
+
+
+def draw_topdown(ax, scene, navmap, *, labels: bool = True, objects: bool = True,
+                 obstacles=None) -> None:
+    """Rooms (fill by type), walls, doors, navigable area and object boxes on ``ax``.
+
+    ``obstacles`` (XY boxes, e.g. :func:`collision_boxes`) are drawn in grey: the walls of a
+    scene that has no HouseSpec walls (an imported mesh).
+    """
     from matplotlib.patches import Polygon, Rectangle
 
     spec = scene.spec
@@ -58,6 +86,9 @@ def draw_topdown(ax, scene, navmap, *, labels: bool = True, objects: bool = True
                 ax.text((bx0 + bx1) / 2, (by0 + by1) / 2, f"{o.colour} {o.category}", fontsize=4.5,
                         ha="center", va="center", zorder=6,
                         bbox={"fc": "white", "ec": "none", "alpha": 0.6, "pad": 0.3})
+    if obstacles is not None:
+        for (x0, y0), (x1, y1) in obstacles:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fc="#555", ec="none", zorder=2))
     if labels:
         for r in spec.rooms:
             xy = np.array(r.polygon)
@@ -96,7 +127,9 @@ def write_preview(scene_name, out_dir: Path, *, pose=None, rig: str = "paper") -
         w, h = bx1 - bx0 + 1, by1 - by0 + 1
         scale = min(16 / w, 12 / h, 1.2)
         fig, ax = plt.subplots(figsize=(max(w * scale, 6), max(h * scale, 4) + 0.6), dpi=150)
-        draw_topdown(ax, scene, sim.navmap)
+        imported = not spec.rooms
+        draw_topdown(ax, scene, sim.navmap,
+                     obstacles=collision_boxes(sim.model) if imported else None)
         x, y, yaw = pose
         ax.plot(x, y, "o", color="red", ms=6, zorder=8)
         for i, yoff in enumerate(sim.rig.yaws_deg):
@@ -105,9 +138,15 @@ def write_preview(scene_name, out_dir: Path, *, pose=None, rig: str = "paper") -
                         arrowprops={"arrowstyle": "->", "color": "red" if i == 0 else "#a00",
                                     "lw": 1.2}, zorder=8)
         types = sorted({r.type for r in spec.rooms})
-        ax.set_title(f"{scene.scene_id}: {len(spec.rooms)} rooms ({', '.join(types)}), "
-                     f"{len(spec.objects)} objects, {len(spec.doors)} doors; green = navigable",
-                     fontsize=8)
+        if imported:
+            st = scene.manifest.get("import_stats", {})
+            ax.set_title(f"{scene.scene_id}: imported, {st.get('visual_triangles', '?')} "
+                         f"triangles, {st.get('obstacle_boxes', '?')} collision boxes (grey); "
+                         f"green = navigable", fontsize=8)
+        else:
+            ax.set_title(f"{scene.scene_id}: {len(spec.rooms)} rooms ({', '.join(types)}), "
+                         f"{len(spec.objects)} objects, {len(spec.doors)} doors; "
+                         f"green = navigable", fontsize=8)
         top = out_dir / "topdown.png"
         fig.tight_layout()
         fig.savefig(top)

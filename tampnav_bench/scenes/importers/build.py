@@ -1,0 +1,557 @@
+"""Imported mesh → tampnav scene folders, one per storey (see the package docstring).
+
+Pipeline for each floor level (all deterministic, no random choice without a fixed seed):
+
+1. **Levels**: Habitat heights of the floors, from the navmesh (``floor_levels``) when
+   given, else from the area histogram of upward-facing triangles (5 cm bins; peaks of at
+   least ``min_floor_area`` m² and 20 % of the largest, at least ``min_storey_height`` apart;
+   each refined to the area-weighted median height of its faces within ±5 cm).
+2. **Crop and shift**: faces whose centroid lies in [floor − ``below_floor``, next floor −
+   ``below_floor``) belong to the level; heights are shifted so the floor is z = 0.
+3. **Roles** (no semantic files): upward faces near z = 0 are ``floor``, downward faces above
+   ``ceiling_min_z`` are ``ceiling``, near-vertical faces are ``wall``, the rest has no role
+   (semantic id 0).
+4. **Decimate** each (material, role) group with fast-simplification to its share of
+   ``triangle_budget``; UVs follow the surviving vertices (collapses replayed).
+5. **Split** each group into spatially coherent meshes of ≤ ``max_faces_per_mesh`` faces.
+6. **Collision proxies** (group 3), never the hull of the house: the *undecimated* faces in
+   the agent's height band are sampled (spacing ≤ cell/2) onto a ``collision_cell`` grid and
+   the occupied cells merged into axis-aligned boxes (greedy rectangles) spanning the band;
+   floor faces near z = 0 give the support raster (closed by one cell, holes filled — scans
+   lack the floor under furniture), merged into boxes whose top is exactly z = 0.
+7. **Navigability**: :meth:`NavMap.from_model` on those proxies (what the simulator and
+   controller collide with). With a navmesh, the stored map keeps only cells that are
+   navigable in *both* (intersection): the navmesh removes scan junk and unreachable areas,
+   and the proxies guarantee the agent never plans through geometry it would hit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import shutil
+import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from tampnav_bench.errors import SceneError
+from tampnav_bench.scenes.importers.mesh import (
+    MeshMaterial,
+    MeshPart,
+    load_mesh,
+    referenced_files,
+)
+from tampnav_bench.sim.agent import GROUP_COLLISION, GROUP_STRUCTURE, AgentSpec
+
+IMPORTER_VERSION = "mesh-import-v1"
+ROLES = ("floor", "wall", "ceiling", "")
+
+
+@dataclass(frozen=True)
+class ImportSettings:
+    """Everything that changes an import's output (part of the cache key)."""
+
+    triangle_budget: int = 150_000
+    """Visual triangles per level after decimation (see benchmarks/bench_import.py)."""
+    max_faces_per_mesh: int = 40_000
+    collision_cell: float = 0.05
+    texture_max_px: int = 1024
+    n_colours: int = 24
+    """Colours a vertex-coloured mesh is quantised to."""
+    min_floor_area: float = 2.0
+    min_storey_height: float = 1.8
+    below_floor: float = 0.1
+    ceiling_min_z: float = 1.8
+    agent: AgentSpec = field(default_factory=AgentSpec)
+    levels: tuple[float, ...] | None = None
+    """Floor heights (source up axis) to use instead of detecting them."""
+
+    def key(self) -> str:
+        """Canonical JSON of the settings (hashed into the cache key)."""
+        return json.dumps(asdict(self), sort_keys=True)
+
+
+@dataclass
+class _Group:
+    vertices: np.ndarray
+    faces: np.ndarray
+    uv: np.ndarray | None
+    material: MeshMaterial
+    role: str
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _sha256_file(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _normals_areas(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    c = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    a = np.linalg.norm(c, axis=1)
+    return c / np.maximum(a, 1e-12)[:, None], a / 2
+
+
+def _compact(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None):
+    used, inv = np.unique(f.ravel(), return_inverse=True)
+    return v[used], inv.reshape(f.shape).astype(np.int64), None if uv is None else uv[used]
+
+
+def _weld(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None):
+    """Merge vertices equal in position (and UV) so the simplifier sees connected surfaces."""
+    key = np.round(v, 5) if uv is None else np.hstack([np.round(v, 5), np.round(uv, 5)])
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    f2 = inv.reshape(-1)[f]
+    keep = (f2[:, 0] != f2[:, 1]) & (f2[:, 1] != f2[:, 2]) & (f2[:, 0] != f2[:, 2])
+    return v[first], f2[keep], None if uv is None else uv[first]
+
+
+def detect_levels(parts: list[MeshPart], s: ImportSettings) -> list[float]:
+    """Floor heights (MuJoCo z = source up) from upward-facing triangle area (module doc)."""
+    zs, ws = [], []
+    for p in parts:
+        n, a = _normals_areas(p.vertices, p.faces)
+        up = n[:, 2] > 0.9
+        zs.append(p.vertices[p.faces[up]][:, :, 2].mean(axis=1))
+        ws.append(a[up])
+    z, w = np.concatenate(zs), np.concatenate(ws)
+    if not len(z) or w.sum() < s.min_floor_area:
+        raise SceneError(f"no floor found: upward-facing area {w.sum():.2f} m² "
+                         f"< min_floor_area {s.min_floor_area}")
+    b = 0.05
+    idx = np.floor(z / b).astype(np.int64)
+    bins, inv = np.unique(idx, return_inverse=True)
+    area = np.bincount(inv, weights=w)
+    order = np.argsort(-area, kind="stable")
+    levels: list[float] = []
+    for j in order:
+        if area[j] < max(s.min_floor_area, 0.2 * area[order[0]]):
+            break
+        zc = (bins[j] + 0.5) * b
+        if all(abs(zc - lv) >= s.min_storey_height for lv in levels):
+            near = np.abs(z - zc) <= 0.05 + b / 2
+            zz, ww = z[near], w[near]
+            o = np.argsort(zz)
+            cw = np.cumsum(ww[o])
+            levels.append(float(zz[o][np.searchsorted(cw, cw[-1] / 2)]))
+    return sorted(levels)
+
+
+def _face_roles(v: np.ndarray, f: np.ndarray, s: ImportSettings) -> np.ndarray:
+    n, _ = _normals_areas(v, f)
+    cz = v[f][:, :, 2].mean(axis=1)
+    roles = np.full(len(f), "", dtype=object)
+    roles[np.abs(n[:, 2]) < 0.35] = "wall"
+    roles[(n[:, 2] > 0.8) & (np.abs(cz) < 0.15)] = "floor"
+    roles[(n[:, 2] < -0.8) & (cz > s.ceiling_min_z)] = "ceiling"
+    return roles
+
+
+def _decimate(g: _Group, target: int) -> _Group:
+    """Simplify a group to about ``target`` faces (UVs follow the surviving vertices)."""
+    import fast_simplification as fs
+
+    v, f, uv = _weld(g.vertices, g.faces, g.uv)
+    if len(f) > target >= 4:
+        _, _, coll = fs.simplify(v, f, target_count=target, return_collapses=True)
+        pv, pf, mapping = fs.replay_simplification(v.astype(np.float64), f.astype(np.int32), coll)
+        if uv is not None:
+            new_uv = np.zeros((len(pv), 2))
+            ok = mapping < len(pv)
+            new_uv[mapping[ok]] = uv[ok]
+            uv = new_uv
+        v, f = np.asarray(pv, dtype=np.float64), np.asarray(pf, dtype=np.int64)
+        v, f, uv = _compact(v, f, uv)
+    return _Group(v, f, uv, g.material, g.role)
+
+
+def _split(g: _Group, max_faces: int) -> list[_Group]:
+    """Spatially coherent pieces of ≤ max_faces faces (sorted along a 2-D grid)."""
+    if len(g.faces) <= max_faces:
+        return [g]
+    c = g.vertices[g.faces].mean(axis=1)
+    k = math.ceil(len(g.faces) / max_faces)
+    axis = int(np.argmax(np.ptp(c[:, :2], axis=0)))
+    order = np.argsort(c[:, axis], kind="stable")
+    out = []
+    for idx in np.array_split(order, k):
+        v, f, uv = _compact(g.vertices, g.faces[np.sort(idx)], g.uv)
+        out.append(_Group(v, f, uv, g.material, g.role))
+    return out
+
+
+def sample_triangles(tri: np.ndarray, step: float, max_n: int = 256,
+                     chunk: int = 2_000_000) -> np.ndarray:
+    """Points on triangles (T, 3, 3) at barycentric spacing ≤ ``step`` (edges capped)."""
+    e = np.stack([np.linalg.norm(tri[:, i] - tri[:, (i + 1) % 3], axis=1) for i in range(3)])
+    n = np.clip(np.ceil(e.max(axis=0) / step), 1, max_n).astype(np.int64)
+    out = []
+    for k in np.unique(n):
+        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
+        m = (i + j) <= k
+        w = np.column_stack([i[m], j[m], k - i[m] - j[m]]) / k  # (S, 3)
+        sel = tri[n == k]
+        per = max(1, chunk // len(w))
+        for a in range(0, len(sel), per):
+            out.append(np.einsum("sk,tkd->tsd", w, sel[a:a + per]).reshape(-1, 3))
+    return np.vstack(out) if out else np.zeros((0, 3))
+
+
+def _mark(grid: np.ndarray, pts: np.ndarray, origin: np.ndarray, cell: float) -> None:
+    ij = np.floor((pts[:, :2] - origin) / cell).astype(np.int64)
+    ok = (ij[:, 0] >= 0) & (ij[:, 1] >= 0) & (ij[:, 0] < grid.shape[1]) & (ij[:, 1] < grid.shape[0])
+    grid[ij[ok, 1], ij[ok, 0]] = True
+
+
+def greedy_boxes(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """Cover ``mask`` with axis-aligned rectangles (iy0, iy1, ix0, ix1), half-open.
+
+    Row runs are extended downward while the next row has the identical run (greedy).
+    """
+    ny, _ = mask.shape
+    open_: dict[tuple[int, int], int] = {}
+    out: list[tuple[int, int, int, int]] = []
+    for iy in range(ny + 1):
+        runs: set[tuple[int, int]] = set()
+        if iy < ny:
+            d = np.diff(np.concatenate([[0], mask[iy].astype(np.int8), [0]]))
+            runs = set(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
+                           strict=True))
+        for key in sorted(open_):
+            if key not in runs:
+                out.append((open_.pop(key), iy, key[0], key[1]))
+        for r in sorted(runs):
+            open_.setdefault(r, iy)
+    return sorted(out)
+
+
+# --------------------------------------------------------------------------- one level
+
+
+def _level_groups(parts: list[MeshPart], z0: float, z1: float, floor_z: float,
+                  s: ImportSettings) -> list[_Group]:
+    groups = []
+    for p in parts:
+        cz = p.vertices[p.faces][:, :, 2].mean(axis=1)
+        sel = (cz >= z0) & (cz < z1)
+        if not sel.any():
+            continue
+        v, f, uv = _compact(p.vertices, p.faces[sel], p.uv)
+        v = v - np.array([0.0, 0.0, floor_z])
+        roles = _face_roles(v, f, s)
+        for role in ROLES:
+            m = roles == role
+            if m.any():
+                gv, gf, guv = _compact(v, f[m], uv)
+                groups.append(_Group(gv, gf, guv, p.material, role))
+    return groups
+
+
+def _rasters(groups: list[_Group], s: ImportSettings):
+    """(origin, cell, obstacle grid, support grid) of a level from its undecimated faces."""
+    from scipy import ndimage
+
+    lo, hi = s.agent.height_band()
+    cell = s.collision_cell
+    allv = np.vstack([g.vertices for g in groups])
+    origin = np.floor(allv[:, :2].min(axis=0) / cell) * cell - 2 * cell
+    shape = tuple((np.ceil((allv[:, :2].max(axis=0) - origin) / cell) + 2).astype(int))[::-1]
+    obs = np.zeros(shape, dtype=bool)
+    sup = np.zeros(shape, dtype=bool)
+    for g in groups:
+        tri = g.vertices[g.faces]
+        zmin, zmax = tri[:, :, 2].min(axis=1), tri[:, :, 2].max(axis=1)
+        band = (zmax > lo) & (zmin < hi)
+        if band.any():
+            pts = sample_triangles(tri[band], cell / 2)
+            _mark(obs, pts[(pts[:, 2] >= lo) & (pts[:, 2] <= hi)], origin, cell)
+        n, _ = _normals_areas(g.vertices, g.faces)
+        fl = (n[:, 2] > 0.8) & (np.abs(tri[:, :, 2].mean(axis=1)) < 0.15)
+        if fl.any():
+            _mark(sup, sample_triangles(tri[fl], cell / 2), origin, cell)
+    sup = ndimage.binary_fill_holes(ndimage.binary_closing(sup, iterations=1) | sup)
+    return origin, cell, obs, sup
+
+
+def _collision_xml(origin, cell, obs, sup, s: ImportSettings) -> tuple[list[str], int, int]:
+    lo, hi = s.agent.height_band()
+    xml = []
+    nb = ns = 0
+    for kind, mask, (z0, z1), ct in (("obs", obs, (lo, hi), 1), ("floor", sup, (-0.05, 0.0), 4)):
+        for k, (iy0, iy1, ix0, ix1) in enumerate(greedy_boxes(mask)):
+            c = origin + cell * np.array([(ix0 + ix1) / 2, (iy0 + iy1) / 2])
+            h = cell * np.array([(ix1 - ix0) / 2, (iy1 - iy0) / 2])
+            xml.append(
+                f'<geom name="col_{kind}_{k}" type="box" '
+                f'size="{h[0]:.4f} {h[1]:.4f} {(z1 - z0) / 2:.4f}" '
+                f'pos="{c[0]:.4f} {c[1]:.4f} {(z0 + z1) / 2:.4f}" group="{GROUP_COLLISION}" '
+                f'contype="{ct}" conaffinity="0"/>'
+            )
+            if kind == "obs":
+                nb += 1
+            else:
+                ns += 1
+    return xml, nb, ns
+
+
+def _obj_bytes(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None) -> bytes:
+    """Deterministic OBJ (fixed float format)."""
+    buf = io.StringIO()
+    np.savetxt(buf, v, fmt="v %.5f %.5f %.5f")
+    if uv is not None:
+        np.savetxt(buf, uv, fmt="vt %.5f %.5f")
+        ff = np.repeat(f + 1, 2, axis=1)
+        np.savetxt(buf, ff, fmt="f %d/%d %d/%d %d/%d")
+    else:
+        np.savetxt(buf, f + 1, fmt="f %d %d %d")
+    return buf.getvalue().encode()
+
+
+def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: str,
+                 source: dict, navmesh_mask) -> dict:
+    """Write one level folder (model.xml, assets, semantics.json, navmap, scene.json)."""
+    import mujoco
+
+    from tampnav_bench.scenes.scene import SCENE_FORMAT, navmap_filename
+    from tampnav_bench.scenes.spec import HouseSpec, write_json
+    from tampnav_bench.sim.navmap import NavMap
+
+    tex_dir, mesh_dir = tmp / "assets" / "textures", tmp / "assets" / "meshes"
+    tex_dir.mkdir(parents=True)
+    mesh_dir.mkdir(parents=True)
+    origin, cell, obs, sup = _rasters(groups, s)
+    if not sup.any():
+        raise SceneError(f"{source['mesh']}: level {source['level']} has no floor faces at "
+                         f"height {source['floor_y']:.3f}")
+    total = sum(len(g.faces) for g in groups)
+    budget = s.triangle_budget
+    assets, geoms, roles = [], [], {}
+    mats: dict[str, str] = {}
+    n_vis = 0
+    for gi, g in enumerate(groups):
+        target = len(g.faces) if total <= budget else max(4, round(budget * len(g.faces) / total))
+        dg = _decimate(g, target)
+        m = g.material
+        if m.name not in mats:
+            r, gg, b, a = m.rgba
+            tex = ""
+            if m.png is not None:
+                (tex_dir / f"{m.name}.png").write_bytes(m.png)
+                assets.append(f'<texture name="tex_{m.name}" type="2d" file="{m.name}.png"/>')
+                tex = f' texture="tex_{m.name}"'
+            assets.append(f'<material name="mat_{m.name}"{tex} rgba="{r} {gg} {b} {a}" '
+                          f'specular="0.05" shininess="0.1"/>')
+            mats[m.name] = f"mat_{m.name}"
+        for ci, piece in enumerate(_split(dg, s.max_faces_per_mesh)):
+            name = f"vis_{g.role or 'other'}_{gi:03d}_{ci:02d}"
+            (mesh_dir / f"{name}.obj").write_bytes(_obj_bytes(piece.vertices, piece.faces,
+                                                             piece.uv))
+            assets.append(f'<mesh name="{name}" file="{name}.obj" inertia="shell"/>')
+            geoms.append(f'<geom name="{name}" type="mesh" mesh="{name}" '
+                         f'material="{mats[m.name]}" group="{GROUP_STRUCTURE}" '
+                         f'contype="0" conaffinity="0"/>')
+            n_vis += len(piece.faces)
+            if g.role:
+                roles[name] = g.role
+    col, n_obs, n_sup = _collision_xml(origin, cell, obs, sup, s)
+    ys, xs = np.nonzero(sup)
+    lo_xy = origin + cell * np.array([xs.min(), ys.min()])
+    hi_xy = origin + cell * np.array([xs.max() + 1, ys.max() + 1])
+    cx, cy = (lo_xy + hi_xy) / 2
+    ceil_z = [g.vertices[:, 2].mean() for g in groups if g.role == "ceiling"]
+    wall_height = float(np.median(ceil_z)) if ceil_z else 2.5
+    xml = f"""<mujoco model="{scene_id}">
+<!-- Generated by tampnav-bench {IMPORTER_VERSION} from {source['mesh']} level {source['level']}
+     (floor at source height {source['floor_y']:.4f}). Static scene only. -->
+<compiler angle="radian" meshdir="assets/meshes" texturedir="assets/textures"/>
+<option timestep="0.01" integrator="implicitfast" gravity="0 0 -9.81"/>
+<statistic extent="10" center="{cx:.4f} {cy:.4f} 1"/>
+<visual>
+  <map znear="0.002" zfar="20"/>
+  <headlight ambient="0.4 0.4 0.4" diffuse="0.4 0.4 0.4" specular="0 0 0"/>
+</visual>
+<asset>
+{chr(10).join(assets)}
+</asset>
+<worldbody>
+<light name="sun" directional="true" pos="{cx:.3f} {cy:.3f} 10" dir="0.3 0.2 -1" diffuse="0.45 0.45 0.42" specular="0 0 0" castshadow="false"/>
+<light name="fill" directional="true" pos="{cx:.3f} {cy:.3f} 10" dir="-0.4 -0.3 -1" diffuse="0.2 0.2 0.2" specular="0 0 0" castshadow="false"/>
+{chr(10).join(geoms)}
+{chr(10).join(col)}
+</worldbody>
+</mujoco>
+"""  # noqa: E501
+    (tmp / "model.xml").write_text(xml)
+    try:
+        model = mujoco.MjModel.from_xml_path(str(tmp / "model.xml"))
+    except ValueError as e:
+        raise SceneError(f"{source['mesh']}: MuJoCo rejected the imported level: {e}") from e
+    nav = NavMap.from_model(model, s.agent)
+    if navmesh_mask is not None:
+        nav = _intersect(nav, navmesh_mask(nav))
+    nav.save(tmp / navmap_filename(s.agent))
+    spec = HouseSpec(
+        generator=IMPORTER_VERSION, seed=0, size="imported", wall_height=wall_height,
+        rooms=(), doors=(), walls=(), objects=(), materials=(),
+        bounds=((float(lo_xy[0]), float(lo_xy[1])), (float(hi_xy[0]), float(hi_xy[1]))),
+        extra={"source": source},
+    )
+    sem = spec.to_json()
+    sem["geom_roles"] = roles
+    write_json(tmp / "semantics.json", sem)
+    stats = {"visual_triangles": n_vis, "source_triangles": int(total),
+             "obstacle_boxes": n_obs, "floor_boxes": n_sup}
+    files = sorted(p for p in tmp.rglob("*") if p.is_file())
+    manifest = {
+        "format": SCENE_FORMAT, "scene_id": scene_id, "generator": IMPORTER_VERSION,
+        "seed": 0, "size": "imported", "builder": IMPORTER_VERSION,
+        "mujoco": mujoco.__version__, "source": source, "import_stats": stats,
+        "files": {p.relative_to(tmp).as_posix(): _sha256_file(p) for p in files},
+    }
+    write_json(tmp / "scene.json", manifest)
+    return stats
+
+
+def _intersect(nav, mask: np.ndarray):
+    """The map with navigable cells restricted to ``mask`` (components relabelled)."""
+    from tampnav_bench.sim.navmap import NavMap
+
+    return NavMap(nav.cell, nav.origin, nav.free, nav.navigable & mask, nav.obstacle_dist,
+                  nav.agent_radius)
+
+
+# --------------------------------------------------------------------------- public API
+
+
+@dataclass(frozen=True)
+class ImportedLevel:
+    """One storey of an imported mesh: its scene folder and the source height of its floor."""
+
+    scene: object  # tampnav_bench.scenes.scene.Scene
+    floor_y: float
+
+
+def _cache_key(mesh: Path, navmesh: Path | None, semantic: Path | None, up: str,
+               s: ImportSettings) -> str:
+    h = hashlib.sha256(IMPORTER_VERSION.encode())
+    for p in [mesh, *referenced_files(mesh), navmesh, semantic]:
+        h.update(b"|")
+        if p is not None:
+            h.update(_sha256_file(p).encode())
+    h.update(up.encode())
+    h.update(s.key().encode())
+    return h.hexdigest()
+
+
+def _navmesh_levels(navmesh: Path | None):
+    """(floor levels, mask function factory) from a navmesh, or (None, None)."""
+    if navmesh is None:
+        return None, None
+    try:
+        from tampnav_bench.scenes.importers import navmesh as nmod
+    except ImportError as e:  # pragma: no cover - the module ships with the package
+        raise SceneError(f"{navmesh}: navmesh support is not available ({e})") from e
+    nm = nmod.read_navmesh(navmesh)
+
+    def mask_for(floor_y: float):
+        def f(nav):
+            return nmod.navigable_mask(nm, floor_y, nav.origin, nav.cell, nav.shape)
+        return f
+
+    return [float(y) for y in nmod.floor_levels(nm)], mask_for
+
+
+def _levels_dir(out: Path) -> list[tuple[Path, float]]:
+    idx = json.loads((out / "levels.json").read_text())
+    return [(out / d["folder"], float(d["floor_y"])) for d in idx["levels"]]
+
+
+def import_scene(mesh, *, navmesh=None, semantic=None, up: str = "y", out=None,
+                 settings: ImportSettings | None = None) -> list[ImportedLevel]:
+    """Import ``mesh`` into one scene folder per floor level (see the module doc).
+
+    ``out`` None: cached under ``cache_dir()/"imported"`` by the content hash of the mesh,
+    its sidecars, ``up``, the settings and IMPORTER_VERSION (a second call loads the cache).
+    Otherwise the levels are written under ``out`` (replaced if it exists).
+    """
+    from tampnav_bench.paths import cache_dir
+    from tampnav_bench.scenes.scene import load_scene
+
+    s = settings or ImportSettings()
+    mesh = Path(mesh)
+    navmesh = None if navmesh is None else Path(navmesh)
+    semantic = None if semantic is None else Path(semantic)
+    for label, p in (("mesh", mesh), ("navmesh", navmesh), ("semantic", semantic)):
+        if p is not None and not p.is_file():
+            raise SceneError(f"{p}: {label} file not found")
+    if semantic is not None:
+        raise SceneError(f"{semantic}: semantic files are not supported by {IMPORTER_VERSION} "
+                         f"yet (wall/floor/ceiling roles come from the mesh without them)")
+    key = _cache_key(mesh, navmesh, semantic, up, s)
+    target = Path(out) if out is not None else cache_dir() / "imported" / f"{mesh.stem}-{key[:16]}"
+    if out is None and (target / "levels.json").is_file():
+        return [ImportedLevel(load_scene(p), y) for p, y in _levels_dir(target)]
+    _build(mesh, navmesh, up, s, key, target)
+    return [ImportedLevel(load_scene(p), y) for p, y in _levels_dir(target)]
+
+
+def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: str,
+           target: Path) -> None:
+    from tampnav_bench.scenes.spec import write_json
+
+    parts = load_mesh(mesh, up=up, texture_max_px=s.texture_max_px, n_colours=s.n_colours)
+    nm_levels, mask_for = _navmesh_levels(navmesh)
+    if s.levels is not None:
+        levels = sorted(float(x) for x in s.levels)
+    elif nm_levels:
+        levels = sorted(nm_levels)
+    else:
+        levels = detect_levels(parts, s)
+    mesh_sha = _sha256_file(mesh)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    try:
+        index = []
+        for k, fy in enumerate(levels):
+            z1 = levels[k + 1] - s.below_floor if k + 1 < len(levels) else math.inf
+            groups = _level_groups(parts, fy - s.below_floor, z1, fy, s)
+            folder = f"level{k}"
+            source = {"kind": "import", "importer": IMPORTER_VERSION, "mesh": mesh.name,
+                      "mesh_sha256": mesh_sha, "floor_y": round(fy, 6), "level": k, "up": up,
+                      "navmesh": navmesh.name if navmesh else None,
+                      "navmesh_sha256": _sha256_file(navmesh) if navmesh else None,
+                      "settings_sha256": hashlib.sha256(s.key().encode()).hexdigest()}
+            (tmp / folder).mkdir()
+            scene_id = f"import-{mesh.stem}-{key[:10]}-l{k}"
+            stats = _write_level(tmp / folder, groups, s, scene_id, source,
+                                 mask_for(fy) if mask_for else None)
+            index.append({"folder": folder, "floor_y": fy, "scene_id": scene_id, **stats})
+        write_json(tmp / "levels.json", {"importer": IMPORTER_VERSION, "mesh": mesh.name,
+                                         "mesh_sha256": mesh_sha, "levels": index})
+        if target.exists():
+            shutil.rmtree(target)
+        try:
+            tmp.rename(target)
+        except OSError:
+            if not (target / "levels.json").is_file():
+                raise
+            shutil.rmtree(tmp)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def level_for(mesh, start_habitat_y: float, **kwargs) -> ImportedLevel:
+    """The level whose floor is the highest ``floor_y`` ≤ start y + 0.5 m (imports if needed)."""
+    levels = import_scene(mesh, **kwargs)
+    below = [lv for lv in levels if lv.floor_y <= start_habitat_y + 0.5]
+    if not below:
+        floors = ", ".join(f"{lv.floor_y:.2f}" for lv in levels)
+        raise SceneError(f"{mesh}: no floor at or below height {start_habitat_y:.2f} + 0.5 m "
+                         f"(floors at {floors})")
+    return max(below, key=lambda lv: lv.floor_y)

@@ -1,0 +1,187 @@
+"""Load a real indoor mesh (glTF/GLB, OBJ + MTL, PLY) into plain arrays in the MuJoCo frame.
+
+Every file becomes a list of :class:`MeshPart` — triangles sharing one material — with
+vertices in MuJoCo's world frame (z up, metres). ``up="y"`` (Habitat, MP3D, glTF's own
+convention) maps positions with :func:`tampnav_bench.episodes.frames.habitat_to_mujoco_pos`;
+``up="z"`` keeps them (Blender-style stages such as habitat-sim's ``simple_room.glb``).
+
+Materials: a base-colour texture becomes a PNG (MuJoCo 4.0.1 decodes only PNG; JPEG, WebP,
+... are re-encoded) no larger than ``texture_max_px``; untextured materials keep their
+base colour. MuJoCo meshes carry no vertex colours, so vertex-coloured meshes (PLY scans,
+HM3D semantic GLBs) are *quantised*: each face takes the mean colour of its vertices and the
+faces are clustered into at most ``n_colours`` colours (k-means with a fixed seed), one
+material each. Decision: quantising costs nothing at render time and keeps geometry and
+colours exact per face; a baked texture atlas would keep per-vertex gradients but needs a
+UV unwrap of every face (hundreds of thousands of tiny charts) for little visible gain at
+the benchmark's 224-280 px views.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tampnav_bench.episodes.frames import habitat_to_mujoco_pos
+from tampnav_bench.errors import SceneError
+
+SUPPORTED_SUFFIXES = (".glb", ".gltf", ".obj", ".ply")
+UP_AXES = ("y", "z")
+
+
+@dataclass(frozen=True)
+class MeshMaterial:
+    """A surface material: base colour and, optionally, a texture (PNG bytes)."""
+
+    name: str
+    rgba: tuple[float, float, float, float]
+    png: bytes | None = None
+
+
+@dataclass
+class MeshPart:
+    """Triangles sharing one material; ``uv`` per vertex when the material is textured."""
+
+    vertices: np.ndarray  # (N, 3) float64, MuJoCo frame
+    faces: np.ndarray  # (F, 3) int64
+    material: MeshMaterial
+    uv: np.ndarray | None = None  # (N, 2) float64, OBJ convention (v up)
+
+    @property
+    def n_faces(self) -> int:
+        """Number of triangles."""
+        return int(len(self.faces))
+
+
+def _png_bytes(image, max_px: int) -> bytes:
+    """Re-encode a PIL image as PNG (RGB or RGBA), downscaled to at most ``max_px``."""
+    from PIL import Image
+
+    im = image.convert("RGBA" if image.mode in ("RGBA", "LA", "P") else "RGB")
+    if max(im.size) > max_px:
+        s = max_px / max(im.size)
+        im = im.resize((max(1, round(im.width * s)), max(1, round(im.height * s))),
+                       Image.Resampling.LANCZOS)
+    if im.mode == "RGBA" and im.getextrema()[3][0] == 255:
+        im = im.convert("RGB")  # opaque alpha: drop it (MuJoCo would blend otherwise)
+    buf = io.BytesIO()
+    im.save(buf, format="PNG", optimize=False)
+    return buf.getvalue()
+
+
+def _rgba(c, default=(0.8, 0.8, 0.8, 1.0)) -> tuple[float, float, float, float]:
+    if c is None:
+        return default
+    a = np.asarray(c, dtype=np.float64).ravel()
+    if a.size == 3:
+        a = np.append(a, 255.0 if a.max() > 1 else 1.0)
+    if a.max() > 1.0:
+        a = a / 255.0
+    return tuple(float(round(x, 4)) for x in a[:4])  # type: ignore[return-value]
+
+
+def _material_of(visual, max_px: int) -> tuple[MeshMaterial, np.ndarray | None]:
+    """(material, uv) of a trimesh TextureVisuals (PBR or simple material)."""
+    mat = visual.material
+    image = getattr(mat, "baseColorTexture", None)
+    if image is None:
+        image = getattr(mat, "image", None)
+    colour = getattr(mat, "baseColorFactor", None)
+    if colour is None:
+        colour = getattr(mat, "diffuse", None)
+    uv = None if visual.uv is None else np.asarray(visual.uv, dtype=np.float64)
+    png = _png_bytes(image, max_px) if image is not None and uv is not None else None
+    rgba = (1.0, 1.0, 1.0, 1.0) if png is not None and colour is None else _rgba(colour)
+    key = hashlib.sha256((png or b"") + repr(rgba).encode()).hexdigest()[:10]
+    return MeshMaterial(name=f"m{key}", rgba=rgba, png=png), uv
+
+
+def _to_frame(v: np.ndarray, up: str) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    return habitat_to_mujoco_pos(v) if up == "y" else v.copy()
+
+
+def _quantise(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]], n_colours: int,
+              seed: int) -> list[MeshPart]:
+    """Split vertex-coloured meshes (v, f, per-face rgba) into ≤ n_colours flat materials."""
+    from scipy.cluster.vq import kmeans2, vq
+
+    cols = np.vstack([c for _, _, c in parts])
+    k = min(n_colours, len(np.unique(np.round(cols, 3), axis=0)))
+    rng = np.random.default_rng(seed)
+    sample = cols if len(cols) <= 50_000 else cols[rng.choice(len(cols), 50_000, replace=False)]
+    centres, _ = kmeans2(sample, k, seed=seed, minit="++", iter=20)
+    out: list[MeshPart] = []
+    for v, f, c in parts:
+        label, _ = vq(c, centres)
+        for j in np.unique(label):
+            rgba = _rgba(np.clip(centres[j], 0, 1))
+            out.append(MeshPart(v, f[label == j], MeshMaterial(f"q{j:02d}", rgba)))
+    return out
+
+
+def load_mesh(path: Path, *, up: str = "y", texture_max_px: int = 1024, n_colours: int = 24,
+              seed: int = 0) -> list[MeshPart]:
+    """Load ``path`` as material-grouped parts in the MuJoCo frame; SceneError on bad input."""
+    import trimesh
+
+    path = Path(path)
+    if up not in UP_AXES:
+        raise SceneError(f"up axis {up!r} not one of {UP_AXES}")
+    if path.suffix.lower() not in SUPPORTED_SUFFIXES:
+        raise SceneError(f"{path}: unsupported mesh type {path.suffix!r} "
+                         f"(supported: {', '.join(SUPPORTED_SUFFIXES)})")
+    if not path.is_file():
+        raise SceneError(f"{path}: mesh file not found")
+    try:
+        scene = trimesh.load(path, force="scene", process=False)
+        geoms = scene.dump(concatenate=False)
+    except Exception as e:  # trimesh raises many types on malformed files
+        raise SceneError(f"{path}: cannot read mesh ({type(e).__name__}: {e})") from e
+    parts: list[MeshPart] = []
+    coloured: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for g in geoms:
+        if not isinstance(g, trimesh.Trimesh) or len(g.faces) == 0:
+            continue  # point clouds, lines, cameras
+        v, f = _to_frame(g.vertices, up), np.asarray(g.faces, dtype=np.int64)
+        vis = g.visual
+        if vis.kind == "texture" or isinstance(vis, trimesh.visual.TextureVisuals):
+            mat, uv = _material_of(vis, texture_max_px)
+            parts.append(MeshPart(v, f, mat, uv if mat.png is not None else None))
+        elif vis.kind == "vertex":
+            vc = np.asarray(vis.vertex_colors, dtype=np.float64)[:, :4] / 255.0
+            coloured.append((v, f, vc[f].mean(axis=1)))
+        elif vis.kind == "face":
+            coloured.append((v, f, np.asarray(vis.face_colors, dtype=np.float64)[:, :4] / 255.0))
+        else:
+            parts.append(MeshPart(v, f, MeshMaterial("default", (0.8, 0.8, 0.8, 1.0))))
+    if coloured:
+        parts += _quantise(coloured, n_colours, seed)
+    if not parts:
+        raise SceneError(f"{path}: no triangles found")
+    for p in parts:
+        if not np.all(np.isfinite(p.vertices)):
+            raise SceneError(f"{path}: non-finite vertex coordinates")
+    return parts
+
+
+def referenced_files(path: Path) -> list[Path]:
+    """Files an OBJ pulls in (its MTL libraries and their texture maps), for content hashing."""
+    path = Path(path)
+    if path.suffix.lower() != ".obj":
+        return []
+    out: list[Path] = []
+    for line in path.read_text(errors="replace").splitlines():
+        if line.startswith("mtllib"):
+            mtl = path.parent / line.split(maxsplit=1)[1].strip()
+            if mtl.is_file():
+                out.append(mtl)
+                for ml in mtl.read_text(errors="replace").splitlines():
+                    if ml.strip().lower().startswith("map_"):
+                        tex = mtl.parent / ml.split()[-1]
+                        if tex.is_file():
+                            out.append(tex)
+    return out
