@@ -5,6 +5,7 @@ Usage::
     tampnav-bench scenes build --seed 7 --size large --out /tmp/scenes
     tampnav-bench scenes preview house-gen-v1-large-s0007 --out /tmp/preview [--pose X Y YAW]
     tampnav-bench scenes list
+    tampnav-bench scenes import MESH [--navmesh F] [--semantic F] [--up y|z] --out DIR
 """
 
 from __future__ import annotations
@@ -35,6 +36,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--rig", default="paper")
     v.set_defaults(func=_preview)
 
+    im = ssub.add_parser("import", help="import a real mesh (GLB/glTF, OBJ, PLY) as scene "
+                         "folders, one per storey")
+    im.add_argument("mesh", type=Path)
+    im.add_argument("--navmesh", type=Path, default=None, help="Habitat .navmesh (Detour)")
+    im.add_argument("--semantic", type=Path, default=None,
+                    help="semantic sidecar (MP3D _semantic.ply / HM3D .semantic.txt)")
+    im.add_argument("--up", choices=("y", "z"), default="y",
+                    help="the mesh's up axis (y: Habitat/MP3D/glTF; z: Blender-style stages)")
+    im.add_argument("--out", type=Path, default=None,
+                    help="output folder (default: the import cache, keyed by content hash)")
+    im.add_argument("--triangle-budget", type=int, default=None,
+                    help="visual triangles per storey after decimation")
+    im.set_defaults(func=_import)
+
     ls = ssub.add_parser("list", help="scenes available locally (committed and cached)")
     ls.set_defaults(func=_list)
 
@@ -60,6 +75,27 @@ def _preview(args: argparse.Namespace) -> int:
 
     for path in write_preview(args.scene, args.out, pose=args.pose, rig=args.rig):
         print(path)
+    return 0
+
+
+def _import(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from tampnav_bench.scenes.importers import ImportSettings, import_scene
+
+    s = ImportSettings()
+    if args.triangle_budget is not None:
+        s = replace(s, triangle_budget=args.triangle_budget)
+    t0 = time.perf_counter()
+    levels = import_scene(args.mesh, navmesh=args.navmesh, semantic=args.semantic, up=args.up,
+                          out=args.out, settings=s)
+    dt = time.perf_counter() - t0
+    for lv in levels:
+        st = lv.scene.manifest.get("import_stats", {})
+        print(f"level {lv.scene.manifest['source']['level']}: floor at {lv.floor_y:.3f} m, "
+              f"{st.get('source_triangles')} → {st.get('visual_triangles')} triangles, "
+              f"{st.get('obstacle_boxes')} collision boxes  {lv.scene.path}")
+    print(f"imported {args.mesh} in {dt:.1f} s")
     return 0
 
 

@@ -111,3 +111,21 @@ def yaw_to_habitat_quat(yaw: float) -> tuple[float, float, float, float]:
         raise ValueError(f"yaw must be finite, got {yaw!r}")
     theta = wrap_angle(yaw - YAW_AT_HABITAT_IDENTITY)
     return (0.0, math.sin(theta / 2), 0.0, math.cos(theta / 2))
+
+
+def habitat_to_level(p: ArrayLike, floor_y: float) -> np.ndarray:
+    """Habitat position(s) in the MuJoCo frame of an imported storey (floor at ``floor_y``).
+
+    :func:`habitat_to_mujoco_pos`, then ``z_mj = y_h − floor_y``: each imported level's floor
+    is z = 0 (see ``tampnav_bench.scenes.importers``).
+    """
+    out = habitat_to_mujoco_pos(p)
+    out[..., 2] -= float(floor_y)
+    return out
+
+
+def level_to_habitat(p: ArrayLike, floor_y: float) -> np.ndarray:
+    """Inverse of :func:`habitat_to_level`: level-frame MuJoCo point(s) → Habitat position(s)."""
+    a = np.array(_as_points(p), dtype=np.float64, copy=True)
+    a[..., 2] += float(floor_y)
+    return mujoco_to_habitat_pos(a)

@@ -66,6 +66,9 @@ class ImportSettings:
     min_storey_height: float = 1.8
     below_floor: float = 0.1
     ceiling_min_z: float = 1.8
+    max_hole_area: float = 0.5
+    """Free regions enclosed by obstacles and smaller than this (m²) are filled: the inside
+    of a closed scanned object (a fridge shell) is not a place to stand."""
     agent: AgentSpec = field(default_factory=AgentSpec)
     levels: tuple[float, ...] | None = None
     """Floor heights (source up axis) to use instead of detecting them."""
@@ -168,6 +171,28 @@ def _decimate(g: _Group, target: int) -> _Group:
         v, f = np.asarray(pv, dtype=np.float64), np.asarray(pf, dtype=np.int64)
         v, f, uv = _compact(v, f, uv)
     return _Group(v, f, uv, g.material, g.role)
+
+
+def _decimate_all(groups: list[_Group], budget: int) -> list[_Group]:
+    """Decimate every group to its share of ``budget``.
+
+    Groups that cannot get below their share (small closed boxes, tiny components) keep what
+    they reach; the others are then re-decimated so the total meets the budget.
+    """
+    total = sum(len(g.faces) for g in groups)
+    if total <= budget:
+        return [_decimate(g, len(g.faces)) for g in groups]
+    targets = [max(4, round(budget * len(g.faces) / total)) for g in groups]
+    out = [_decimate(g, t) for g, t in zip(groups, targets, strict=True)]
+    stuck = [len(o.faces) > 1.05 * t for o, t in zip(out, targets, strict=True)]
+    excess = sum(len(o.faces) for o in out) - budget
+    free = sum(t for t, st in zip(targets, stuck, strict=True) if not st)
+    if excess > 0 and free > excess:
+        scale = (free - excess) / free
+        for i, g in enumerate(groups):
+            if not stuck[i]:
+                out[i] = _decimate(g, max(4, round(targets[i] * scale)))
+    return out
 
 
 def _split(g: _Group, max_faces: int) -> list[_Group]:
@@ -275,6 +300,12 @@ def _rasters(groups: list[_Group], s: ImportSettings):
         if fl.any():
             _mark(sup, sample_triangles(tri[fl], cell / 2), origin, cell)
     sup = ndimage.binary_fill_holes(ndimage.binary_closing(sup, iterations=1) | sup)
+    holes, n = ndimage.label(~obs)
+    if n:
+        size = np.bincount(holes.ravel()) * cell * cell
+        small = size < s.max_hole_area
+        small[0] = False
+        obs |= small[holes]
     return origin, cell, obs, sup
 
 
@@ -333,9 +364,7 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
     assets, geoms, roles = [], [], {}
     mats: dict[str, str] = {}
     n_vis = 0
-    for gi, g in enumerate(groups):
-        target = len(g.faces) if total <= budget else max(4, round(budget * len(g.faces) / total))
-        dg = _decimate(g, target)
+    for gi, (g, dg) in enumerate(zip(groups, _decimate_all(groups, budget), strict=True)):
         m = g.material
         if m.name not in mats:
             r, gg, b, a = m.rgba

@@ -1,0 +1,170 @@
+"""Export a procedural scene as a realistic test mesh: a y-up textured GLB or a coloured PLY.
+
+No real Matterport3D mesh is reachable here, so the importer is tested on procedural houses
+turned into scan-like meshes:
+
+* only what a scanner inside the house sees: the tops of ceiling slabs and walls and the
+  undersides of floor slabs are dropped (a roof top would otherwise look like a storey);
+* dense, uniform triangles: every face is split until no edge exceeds ``max_edge`` (chosen
+  to reach ``target_triangles``), UVs interpolated exactly (barycentric);
+* optional vertex noise (``noise`` metres, seeded) like a reconstruction's;
+* Habitat's frame (y up, :func:`tampnav_bench.episodes.frames.mujoco_to_habitat_pos`).
+
+GLB: one primitive per material, the scene's PNG textures re-encoded as JPEG (as in MP3D's
+GLBs, so import exercises JPEG → PNG). PLY: binary, per-vertex colours sampled from the
+textures at each vertex's UV.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from tampnav_bench.episodes.frames import mujoco_to_habitat_pos
+from tampnav_bench.sim.agent import GROUP_FURNITURE_MERGED, GROUP_STRUCTURE
+
+EXPORT_VERSION = "house-export-v1"
+
+
+def scene_surfaces(scene) -> list[dict]:
+    """Visual parts (groups 0 and 1) of a scene folder: vertices, faces, uv, texture, rgba."""
+    import trimesh
+    from PIL import Image
+
+    root = ET.fromstring(scene.model_path.read_text())
+    mats = {m.get("name"): m for m in root.iter("material")}
+    texs = {t.get("name"): t.get("file") for t in root.iter("texture")}
+    meshes = {m.get("name"): m.get("file") for m in root.iter("mesh")}
+    out = []
+    for g in root.iter("geom"):
+        if g.get("type") != "mesh" or int(g.get("group", 0)) not in (
+            GROUP_STRUCTURE, GROUP_FURNITURE_MERGED):
+            continue
+        m = trimesh.load(scene.path / "assets" / "meshes" / meshes[g.get("mesh")],
+                         process=False, maintain_order=True)
+        uv = getattr(m.visual, "uv", None)
+        tex, rgba = None, [float(x) for x in g.get("rgba", "1 1 1 1").split()]
+        if g.get("material"):
+            mat = mats[g.get("material")]
+            rgba = [float(x) for x in mat.get("rgba", "1 1 1 1").split()]
+            if mat.get("texture"):
+                tex = Image.open(scene.path / "assets" / "textures" / texs[mat.get("texture")])
+                tex = tex.convert("RGB")
+        out.append({"name": g.get("name"), "v": np.asarray(m.vertices, dtype=np.float64),
+                    "f": np.asarray(m.faces, dtype=np.int64),
+                    "uv": None if uv is None or tex is None else np.asarray(uv, dtype=np.float64),
+                    "texture": tex, "rgba": rgba})
+    return out
+
+
+def _scan_visible(v: np.ndarray, f: np.ndarray, wall_height: float) -> np.ndarray:
+    """Mask of faces a scanner inside the house could see (module doc)."""
+    c = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    nz = c[:, 2] / np.maximum(np.linalg.norm(c, axis=1), 1e-12)
+    cz = v[f][:, :, 2].mean(axis=1)
+    roof = (nz > 0.5) & (cz > wall_height - 0.05)
+    under = (nz < -0.5) & (cz < -1e-3)
+    return ~(roof | under)
+
+
+def _densify(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None, max_edge: float):
+    """Split faces until no edge exceeds ``max_edge``; UVs by exact barycentric interpolation."""
+    import trimesh
+
+    nv, nf, idx = trimesh.remesh.subdivide_to_size(v, f, max_edge, max_iter=20,
+                                                  return_index=True)
+    if uv is None:
+        return nv, nf, None
+    tri = v[f[idx]]  # (F', 3, 3) original triangle of each new face
+    bary = trimesh.triangles.points_to_barycentric(
+        np.repeat(tri, 3, axis=0), nv[nf].reshape(-1, 3))
+    nuv = np.einsum("nk,nkd->nd", bary, np.repeat(uv[f[idx]], 3, axis=0))
+    # New faces get their own corner vertices (UVs differ across original faces).
+    return nv[nf].reshape(-1, 3), np.arange(len(nf) * 3).reshape(-1, 3), nuv
+
+
+def _dense_parts(scene, target_triangles: int, noise: float, seed: int) -> list[dict]:
+    parts = scene_surfaces(scene)
+    h = scene.spec.wall_height
+    for p in parts:
+        keep = _scan_visible(p["v"], p["f"], h)
+        p["f"] = p["f"][keep]
+    area = sum(
+        0.5 * np.linalg.norm(np.cross(p["v"][p["f"][:, 1]] - p["v"][p["f"][:, 0]],
+                                      p["v"][p["f"][:, 2]] - p["v"][p["f"][:, 0]]), axis=1).sum()
+        for p in parts)
+    n0 = sum(len(p["f"]) for p in parts)
+    edge = math.sqrt(4 * area / max(target_triangles - n0, 1) / math.sqrt(3)) * 1.9
+    rng = np.random.default_rng(seed)
+    out = []
+    for p in parts:
+        if not len(p["f"]):
+            continue
+        v, f, uv = _densify(p["v"], p["f"], p["uv"], edge)
+        if noise > 0:
+            key = np.round(v, 6)
+            _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+            jitter = rng.normal(0.0, noise, size=(len(first), 3))
+            v = v + jitter[inv.reshape(-1)]
+        out.append({**p, "v": v, "f": f, "uv": uv})
+    return out
+
+
+def export_house(scene, path: Path, *, target_triangles: int = 300_000, noise: float = 0.002,
+                 seed: int = 0) -> dict:
+    """Write ``scene`` as a scan-like ``.glb`` or ``.ply`` (by suffix); return its stats."""
+    import trimesh
+    from PIL import Image
+
+    path = Path(path)
+    fmt = path.suffix.lower()
+    if fmt not in (".glb", ".ply"):
+        raise ValueError(f"{path}: export format must be .glb or .ply, not {fmt!r}")
+    parts = _dense_parts(scene, target_triangles, noise, seed)
+    meshes = []
+    for p in parts:
+        vh = mujoco_to_habitat_pos(p["v"])
+        rgba = np.array(p["rgba"])
+        if fmt == ".glb":
+            if p["texture"] is not None:
+                buf = io.BytesIO()
+                p["texture"].save(buf, format="JPEG", quality=92)
+                img = Image.open(io.BytesIO(buf.getvalue()))
+                mat = trimesh.visual.material.PBRMaterial(
+                    baseColorTexture=img, baseColorFactor=(rgba * 255).astype(np.uint8),
+                    metallicFactor=0.0, roughnessFactor=1.0)
+                vis = trimesh.visual.TextureVisuals(uv=p["uv"], material=mat)
+            else:
+                mat = trimesh.visual.material.PBRMaterial(
+                    baseColorFactor=(rgba * 255).astype(np.uint8), metallicFactor=0.0,
+                    roughnessFactor=1.0)
+                vis = trimesh.visual.TextureVisuals(material=mat)
+            meshes.append(trimesh.Trimesh(vh, p["f"], visual=vis, process=False))
+        else:
+            if p["texture"] is not None:
+                t = np.asarray(p["texture"], dtype=np.float64) / 255.0
+                hh, ww = t.shape[:2]
+                u = np.mod(p["uv"][:, 0], 1.0)
+                w = np.mod(p["uv"][:, 1], 1.0)
+                col = t[((1 - w) * (hh - 1)).round().astype(int),
+                        (u * (ww - 1)).round().astype(int)] * rgba[:3]
+            else:
+                col = np.tile(rgba[:3], (len(vh), 1))
+            vc = np.column_stack([np.clip(col, 0, 1) * 255, np.full(len(vh), 255)])
+            meshes.append(trimesh.Trimesh(vh, p["f"], vertex_colors=vc.astype(np.uint8),
+                                          process=False))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if fmt == ".glb":
+        sc = trimesh.Scene()
+        for p, m in zip(parts, meshes, strict=True):
+            sc.add_geometry(m, geom_name=p["name"])
+        data = sc.export(file_type="glb")
+    else:
+        data = trimesh.util.concatenate(meshes).export(file_type="ply", encoding="binary")
+    path.write_bytes(data)
+    return {"triangles": int(sum(len(m.faces) for m in meshes)), "parts": len(meshes),
+            "bytes": len(data), "exporter": EXPORT_VERSION, "source": scene.scene_id}
