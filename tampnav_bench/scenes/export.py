@@ -3,8 +3,8 @@
 No real Matterport3D mesh is reachable here, so the importer is tested on procedural houses
 turned into scan-like meshes:
 
-* only what a scanner inside the house sees: the tops of ceiling slabs and walls and the
-  undersides of floor slabs are dropped (a roof top would otherwise look like a storey);
+* only what a scanner inside the house sees: floor and ceiling slabs keep their room-facing
+  side, wall tops are dropped (a roof top would otherwise look like a storey);
 * dense, uniform triangles: every face is split until no edge exceeds ``max_edge`` (chosen
   to reach ``target_triangles``), UVs interpolated exactly (barycentric);
 * optional vertex noise (``noise`` metres, seeded) like a reconstruction's;
@@ -61,11 +61,19 @@ def scene_surfaces(scene) -> list[dict]:
     return out
 
 
-def _scan_visible(v: np.ndarray, f: np.ndarray, wall_height: float) -> np.ndarray:
-    """Mask of faces a scanner inside the house could see (module doc)."""
+def _scan_visible(v: np.ndarray, f: np.ndarray, wall_height: float, name: str) -> np.ndarray:
+    """Mask of faces a scanner inside the house could see (module doc).
+
+    Floor and ceiling slabs keep only their room-facing side (their 1 cm edges and backs
+    are hidden in a real house); nothing keeps faces on top of the walls or ceilings.
+    """
     c = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
     nz = c[:, 2] / np.maximum(np.linalg.norm(c, axis=1), 1e-12)
     cz = v[f][:, :, 2].mean(axis=1)
+    if name.startswith("struct_floor"):
+        return nz > 0.5
+    if name.startswith("struct_ceiling"):
+        return nz < -0.5
     roof = (nz > 0.5) & (cz > wall_height - 0.05)
     under = (nz < -0.5) & (cz < -1e-3)
     return ~(roof | under)
@@ -91,7 +99,7 @@ def _dense_parts(scene, target_triangles: int, noise: float, seed: int) -> list[
     parts = scene_surfaces(scene)
     h = scene.spec.wall_height
     for p in parts:
-        keep = _scan_visible(p["v"], p["f"], h)
+        keep = _scan_visible(p["v"], p["f"], h, p["name"])
         p["f"] = p["f"][keep]
     area = sum(
         0.5 * np.linalg.norm(np.cross(p["v"][p["f"][:, 1]] - p["v"][p["f"][:, 0]],

@@ -55,7 +55,7 @@ ROLES = ("floor", "wall", "ceiling", "")
 class ImportSettings:
     """Everything that changes an import's output (part of the cache key)."""
 
-    triangle_budget: int = 150_000
+    triangle_budget: int = 25_000
     """Visual triangles per level after decimation (see benchmarks/bench_import.py)."""
     max_faces_per_mesh: int = 40_000
     collision_cell: float = 0.05
@@ -377,9 +377,14 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
                           f'specular="0.05" shininess="0.1"/>')
             mats[m.name] = f"mat_{m.name}"
         for ci, piece in enumerate(_split(dg, s.max_faces_per_mesh)):
+            if not len(piece.faces):
+                continue
             name = f"vis_{g.role or 'other'}_{gi:03d}_{ci:02d}"
-            (mesh_dir / f"{name}.obj").write_bytes(_obj_bytes(piece.vertices, piece.faces,
-                                                             piece.uv))
+            pv, puv = piece.vertices, piece.uv
+            if len(pv) < 4:  # MuJoCo wants ≥ 4 vertices per mesh: add an unused centroid
+                pv = np.vstack([pv, pv.mean(axis=0)])
+                puv = None if puv is None else np.vstack([puv, puv.mean(axis=0)])
+            (mesh_dir / f"{name}.obj").write_bytes(_obj_bytes(pv, piece.faces, puv))
             assets.append(f'<mesh name="{name}" file="{name}.obj" inertia="shell"/>')
             geoms.append(f'<geom name="{name}" type="mesh" mesh="{name}" '
                          f'material="{mats[m.name]}" group="{GROUP_STRUCTURE}" '
