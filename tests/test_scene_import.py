@@ -225,6 +225,35 @@ def test_two_storeys_split_and_level_for(meshes, tmp_path):
         level_for(path, -2.0, out=tmp_path / "two")
 
 
+def test_hm3d_semantics_round_trip(meshes, tiny_scene, tmp_path):
+    """HM3D-style semantic files of the procedural house: the imported scene's semantic and
+    depth images match the original's at the same poses; objects keep their categories."""
+    from tampnav_bench.scenes.export import export_hm3d_semantics
+    from tampnav_bench.sim.simulator import Simulator
+
+    _, txt = export_hm3d_semantics(tiny_scene, tmp_path, "tiny0")
+    (lv,) = import_scene(meshes["glb"], semantic=txt, out=tmp_path / "sem")
+    assert sorted(o.category for o in lv.scene.spec.objects) == sorted(
+        o.category for o in tiny_scene.spec.objects)
+    a, b = Simulator(tiny_scene), Simulator(lv.scene)
+    try:
+        for pose in [(4.0, 2.0, 0.0), (1.2, 1.5, 1.0), (3.0, 3.2, -2.0)]:
+            a.set_pose(*pose)
+            b.set_pose(*pose)
+            oa, ob = a.observe(semantic=True), b.observe(semantic=True)
+            assert (oa.semantic == ob.semantic).mean() > 0.98
+            assert (oa.instance > 0).mean() > 0.05  # objects are in view
+            assert np.median(np.abs(oa.depth - ob.depth)) < 0.005  # 2 mm export noise
+    finally:
+        a.close()
+        b.close()
+    lone = tmp_path / "lone" / "x.semantic.txt"
+    lone.parent.mkdir()
+    lone.write_text(txt.read_text())
+    with pytest.raises(SceneError, match="x.semantic.glb: semantic mesh"):
+        import_scene(meshes["glb"], semantic=lone, out=tmp_path / "bad")
+
+
 def test_frames_level_helpers_round_trip():
     from tampnav_bench.episodes.frames import habitat_to_level, level_to_habitat
 

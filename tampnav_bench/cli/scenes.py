@@ -41,7 +41,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     im.add_argument("mesh", type=Path)
     im.add_argument("--navmesh", type=Path, default=None, help="Habitat .navmesh (Detour)")
     im.add_argument("--semantic", type=Path, default=None,
-                    help="semantic sidecar (MP3D _semantic.ply / HM3D .semantic.txt)")
+                    help="semantic annotations (MP3D ID.house / HM3D ID.semantic.txt)")
+    im.add_argument("--semantic-mesh", type=Path, default=None,
+                    help="its semantic mesh (default: ID_semantic.ply / ID.semantic.glb next "
+                    "to it)")
     im.add_argument("--up", choices=("y", "z"), default="y",
                     help="the mesh's up axis (y: Habitat/MP3D/glTF; z: Blender-style stages)")
     im.add_argument("--out", type=Path, default=None,
@@ -87,14 +90,16 @@ def _import(args: argparse.Namespace) -> int:
     if args.triangle_budget is not None:
         s = replace(s, triangle_budget=args.triangle_budget)
     t0 = time.perf_counter()
-    levels = import_scene(args.mesh, navmesh=args.navmesh, semantic=args.semantic, up=args.up,
-                          out=args.out, settings=s)
+    levels = import_scene(args.mesh, navmesh=args.navmesh, semantic=args.semantic,
+                          semantic_mesh=args.semantic_mesh, up=args.up, out=args.out,
+                          settings=s)
     dt = time.perf_counter() - t0
     for lv in levels:
         st = lv.scene.manifest.get("import_stats", {})
         print(f"level {lv.scene.manifest['source']['level']}: floor at {lv.floor_y:.3f} m, "
               f"{st.get('source_triangles')} → {st.get('visual_triangles')} triangles, "
-              f"{st.get('obstacle_boxes')} collision boxes  {lv.scene.path}")
+              f"{st.get('obstacle_boxes')} collision boxes, {st.get('objects', 0)} objects  "
+              f"{lv.scene.path}")
     print(f"imported {args.mesh} in {dt:.1f} s")
     return 0
 

@@ -176,3 +176,48 @@ def export_house(scene, path: Path, *, target_triangles: int = 300_000, noise: f
     path.write_bytes(data)
     return {"triangles": int(sum(len(m.faces) for m in meshes)), "parts": len(meshes),
             "bytes": len(data), "exporter": EXPORT_VERSION, "source": scene.scene_id}
+
+
+def export_hm3d_semantics(scene, out_dir: Path, name: str) -> tuple[Path, Path]:
+    """Write HM3D-style ``name.semantic.glb`` + ``name.semantic.txt`` for a procedural scene.
+
+    Each structure geom (wall/floor/ceiling) and each object instance becomes one instance
+    with a unique vertex colour; categories are tampnav's class names, regions the room index.
+    Same frame (y up) and scan-like face selection as :func:`export_house`, not densified.
+    """
+    import trimesh
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    root = ET.fromstring(scene.model_path.read_text())
+    meshes = {m.get("name"): m.get("file") for m in root.iter("mesh")}
+    cats = {o.instance_id: (o.category, o.room) for o in scene.spec.objects}
+    rooms = {r.name: i for i, r in enumerate(scene.spec.rooms)}
+    lines = ["HM3D Semantic Annotations"]
+    parts = []
+    for g in root.iter("geom"):
+        role = scene.roles.get(g.get("name", ""))
+        if role is None or g.get("type") != "mesh":
+            continue
+        if role.startswith("object:"):
+            category, room = cats[int(role.split(":")[1])]
+            region = rooms.get(room, -1)
+        else:
+            category, region = role, -1
+        m = trimesh.load(scene.path / "assets" / "meshes" / meshes[g.get("mesh")],
+                         process=False, maintain_order=True)
+        v, f = np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+        f = f[_scan_visible(v, f, scene.spec.wall_height, g.get("name", ""))]
+        iid = len(parts) + 1
+        rgb = ((iid * 97) % 251 + 4, (iid * 57) % 241 + 8, iid % 256)
+        parts.append(trimesh.Trimesh(mujoco_to_habitat_pos(v), f, process=False,
+                                     vertex_colors=np.tile([*rgb, 255], (len(v), 1))))
+        lines.append(f'{iid},{"".join(f"{c:02X}" for c in rgb)},"{category}",{region}')
+    glb = out_dir / f"{name}.semantic.glb"
+    txt = out_dir / f"{name}.semantic.txt"
+    sc = trimesh.Scene()
+    for k, p in enumerate(parts):
+        sc.add_geometry(p, geom_name=f"inst{k + 1}")
+    glb.write_bytes(sc.export(file_type="glb"))
+    txt.write_text("\n".join(lines) + "\n")
+    return glb, txt

@@ -45,7 +45,12 @@ from tampnav_bench.scenes.importers.mesh import (
     load_mesh,
     referenced_files,
 )
-from tampnav_bench.sim.agent import GROUP_COLLISION, GROUP_STRUCTURE, AgentSpec
+from tampnav_bench.sim.agent import (
+    GROUP_COLLISION,
+    GROUP_FURNITURE_MERGED,
+    GROUP_STRUCTURE,
+    AgentSpec,
+)
 
 IMPORTER_VERSION = "mesh-import-v1"
 ROLES = ("floor", "wall", "ceiling", "")
@@ -255,6 +260,94 @@ def greedy_boxes(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
     return sorted(out)
 
 
+# --------------------------------------------------------------------------- semantics
+
+#: mpcat40 (MP3D) and common HM3D names → tampnav classes (scenes/categories.py); names
+#: equal to a tampnav class map to themselves, anything else has no class (id 0).
+CATEGORY_SYNONYMS = {
+    "table": "dining_table", "picture": "painting", "chest_of_drawers": "dresser",
+    "tv_monitor": "tv", "counter": "kitchen_counter", "shelving": "shelf", "couch": "sofa",
+    "seating": "bench", "lighting": "lamp", "stool": "chair", "potted_plant": "plant",
+    "refrigerator": "fridge", "bookcase": "bookshelf", "wardrobe": "wardrobe",
+    "kitchen_cabinet": "cabinet", "television": "tv", "trashcan": "trash_can",
+    "bin": "trash_can", "nightstand": "nightstand", "armchair": "armchair",
+}  # fmt: skip
+
+
+def tampnav_category(name: str) -> str | None:
+    """The tampnav semantic class of a dataset category name, or None."""
+    from tampnav_bench.scenes.categories import SEMANTIC_CLASSES
+
+    key = name.strip().lower().replace(" ", "_").replace("-", "_").split(",")[0]
+    if key in SEMANTIC_CLASSES and key != "background":
+        return key
+    return CATEGORY_SYNONYMS.get(key)
+
+
+@dataclass
+class _SemGroup:
+    vertices: np.ndarray
+    faces: np.ndarray
+    category: str | None
+    source_id: int
+    region: str
+
+
+def _semantic_groups(sem, z0: float, z1: float, floor_z: float) -> list[_SemGroup]:
+    """Per-instance pieces of the semantic mesh inside a level, floor shifted to z = 0."""
+    from tampnav_bench.episodes.frames import habitat_to_mujoco_pos
+
+    v = habitat_to_mujoco_pos(sem.vertices_habitat())
+    cz = v[sem.faces][:, :, 2].mean(axis=1)
+    inside = (cz >= z0) & (cz < z1)
+    regions = {r.id: r.label for r in sem.regions}
+    out = []
+    ids = np.unique(sem.face_instance[inside])
+    cats = {i.id: i.category for i in sem.instances}
+    regs = {i.id: i.region for i in sem.instances}
+    for iid in ids.tolist():
+        m = inside & (sem.face_instance == iid)
+        gv, gf, _ = _compact(v, sem.faces[m], None)
+        gv = gv - np.array([0.0, 0.0, floor_z])
+        cat = tampnav_category(cats.get(iid, "")) if iid >= 0 else None
+        out.append(_SemGroup(gv, gf, cat, int(iid), regions.get(regs.get(iid, -1), "")))
+    return out
+
+
+def _semantic_xml(sgroups: list[_SemGroup], budget: int, mesh_dir: Path):
+    """Group-2 geoms, roles and ObjectInstances of the semantic pieces of one level."""
+    from tampnav_bench.scenes.spec import ObjectInstance
+    from tampnav_bench.sim.agent import GROUP_FURNITURE_INSTANCE
+
+    groups = [_Group(g.vertices, g.faces, None, None, "") for g in sgroups]  # type: ignore[arg-type]
+    assets, geoms, roles, objects = [], [], {}, []
+    for k, (sg, dg) in enumerate(zip(sgroups, _decimate_all(groups, budget), strict=True)):
+        if len(dg.faces) == 0:
+            continue
+        name = f"sem_{k:04d}"
+        pv = dg.vertices if len(dg.vertices) >= 4 else np.vstack([dg.vertices,
+                                                                   dg.vertices.mean(axis=0)])
+        (mesh_dir / f"{name}.obj").write_bytes(_obj_bytes(pv, dg.faces, None))
+        assets.append(f'<mesh name="{name}" file="{name}.obj" inertia="shell"/>')
+        geoms.append(f'<geom name="{name}" type="mesh" mesh="{name}" rgba="0.5 0.5 0.5 1" '
+                     f'group="{GROUP_FURNITURE_INSTANCE}" contype="0" conaffinity="0"/>')
+        if sg.category in ("wall", "floor", "ceiling"):
+            roles[name] = sg.category
+        elif sg.category is not None:
+            iid = len(objects) + 1
+            lo, hi = sg.vertices.min(axis=0), sg.vertices.max(axis=0)
+            objects.append(ObjectInstance(
+                instance_id=iid, category=sg.category, colour="", room=sg.region,
+                pos=(float((lo[0] + hi[0]) / 2), float((lo[1] + hi[1]) / 2), 0.0), yaw=0.0,
+                parts=(), bbox=(tuple(float(x) for x in lo), tuple(float(x) for x in hi)),  # type: ignore[arg-type]
+                geoms=(name,)))
+            roles[name] = f"object:{iid}"
+    source_ids = {o.instance_id: sg.source_id for o, sg in zip(
+        objects, [g for g in sgroups if g.category not in (None, "wall", "floor", "ceiling")],
+        strict=True)}
+    return assets, geoms, roles, tuple(objects), source_ids
+
+
 # --------------------------------------------------------------------------- one level
 
 
@@ -344,7 +437,7 @@ def _obj_bytes(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None) -> bytes:
 
 
 def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: str,
-                 source: dict, navmesh_mask) -> dict:
+                 source: dict, navmesh_mask, sgroups: list[_SemGroup] | None = None) -> dict:
     """Write one level folder (model.xml, assets, semantics.json, navmap, scene.json)."""
     import mujoco
 
@@ -364,6 +457,9 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
     assets, geoms, roles = [], [], {}
     mats: dict[str, str] = {}
     n_vis = 0
+    # With semantic files the visuals are RGB-only (group 1) and the semantic mesh, split by
+    # instance, is the semantic pass (group 2), as furniture is in procedural houses.
+    vis_group = GROUP_STRUCTURE if sgroups is None else GROUP_FURNITURE_MERGED
     for gi, (g, dg) in enumerate(zip(groups, _decimate_all(groups, budget), strict=True)):
         m = g.material
         if m.name not in mats:
@@ -387,11 +483,17 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
             (mesh_dir / f"{name}.obj").write_bytes(_obj_bytes(pv, piece.faces, puv))
             assets.append(f'<mesh name="{name}" file="{name}.obj" inertia="shell"/>')
             geoms.append(f'<geom name="{name}" type="mesh" mesh="{name}" '
-                         f'material="{mats[m.name]}" group="{GROUP_STRUCTURE}" '
+                         f'material="{mats[m.name]}" group="{vis_group}" '
                          f'contype="0" conaffinity="0"/>')
             n_vis += len(piece.faces)
-            if g.role:
+            if g.role and sgroups is None:
                 roles[name] = g.role
+    objects: tuple = ()
+    source_ids: dict[int, int] = {}
+    if sgroups is not None:
+        a2, g2, roles, objects, source_ids = _semantic_xml(sgroups, budget, mesh_dir)
+        assets += a2
+        geoms += g2
     col, n_obs, n_sup = _collision_xml(origin, cell, obs, sup, s)
     ys, xs = np.nonzero(sup)
     lo_xy = origin + cell * np.array([xs.min(), ys.min()])
@@ -431,14 +533,16 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
     nav.save(tmp / navmap_filename(s.agent))
     spec = HouseSpec(
         generator=IMPORTER_VERSION, seed=0, size="imported", wall_height=wall_height,
-        rooms=(), doors=(), walls=(), objects=(), materials=(),
+        rooms=(), doors=(), walls=(), objects=objects, materials=(),
         bounds=((float(lo_xy[0]), float(lo_xy[1])), (float(hi_xy[0]), float(hi_xy[1]))),
-        extra={"source": source},
+        extra={"source": source, "instance_source_ids": {str(k): v for k, v in
+                                                         source_ids.items()}},
     )
     sem = spec.to_json()
     sem["geom_roles"] = roles
     write_json(tmp / "semantics.json", sem)
     stats = {"visual_triangles": n_vis, "source_triangles": int(total),
+             "objects": len(objects),
              "obstacle_boxes": n_obs, "floor_boxes": n_sup}
     files = sorted(p for p in tmp.rglob("*") if p.is_file())
     manifest = {
@@ -470,10 +574,28 @@ class ImportedLevel:
     floor_y: float
 
 
+def _semantic_mesh_for(annotations: Path, given) -> Path:
+    """The semantic mesh that goes with an annotation file (given, or by Habitat's names)."""
+    if given is not None:
+        p = Path(given)
+    else:
+        n = annotations.name
+        if n.endswith(".house"):
+            p = annotations.with_name(n[: -len(".house")] + "_semantic.ply")
+        elif n.endswith(".semantic.txt"):
+            p = annotations.with_name(n[: -len(".semantic.txt")] + ".semantic.glb")
+        else:
+            raise SceneError(f"{annotations}: unknown semantic annotation type "
+                             f"(expected ID.house or ID.semantic.txt)")
+    if not p.is_file():
+        raise SceneError(f"{p}: semantic mesh for {annotations.name} not found")
+    return p
+
+
 def _cache_key(mesh: Path, navmesh: Path | None, semantic: Path | None, up: str,
-               s: ImportSettings) -> str:
+               s: ImportSettings, semantic_mesh: Path | None = None) -> str:
     h = hashlib.sha256(IMPORTER_VERSION.encode())
-    for p in [mesh, *referenced_files(mesh), navmesh, semantic]:
+    for p in [mesh, *referenced_files(mesh), navmesh, semantic, semantic_mesh]:
         h.update(b"|")
         if p is not None:
             h.update(_sha256_file(p).encode())
@@ -505,9 +627,12 @@ def _levels_dir(out: Path) -> list[tuple[Path, float]]:
     return [(out / d["folder"], float(d["floor_y"])) for d in idx["levels"]]
 
 
-def import_scene(mesh, *, navmesh=None, semantic=None, up: str = "y", out=None,
-                 settings: ImportSettings | None = None) -> list[ImportedLevel]:
+def import_scene(mesh, *, navmesh=None, semantic=None, semantic_mesh=None, up: str = "y",
+                 out=None, settings: ImportSettings | None = None) -> list[ImportedLevel]:
     """Import ``mesh`` into one scene folder per floor level (see the module doc).
+
+    ``semantic``: MP3D ``ID.house`` or HM3D ``ID.semantic.txt``; its semantic mesh
+    (``ID_semantic.ply`` / ``ID.semantic.glb``) is ``semantic_mesh`` or found next to it.
 
     ``out`` None: cached under ``cache_dir()/"imported"`` by the content hash of the mesh,
     its sidecars, ``up``, the settings and IMPORTER_VERSION (a second call loads the cache).
@@ -523,21 +648,25 @@ def import_scene(mesh, *, navmesh=None, semantic=None, up: str = "y", out=None,
     for label, p in (("mesh", mesh), ("navmesh", navmesh), ("semantic", semantic)):
         if p is not None and not p.is_file():
             raise SceneError(f"{p}: {label} file not found")
-    if semantic is not None:
-        raise SceneError(f"{semantic}: semantic files are not supported by {IMPORTER_VERSION} "
-                         f"yet (wall/floor/ceiling roles come from the mesh without them)")
-    key = _cache_key(mesh, navmesh, semantic, up, s)
+    semantic_mesh = None if semantic is None else _semantic_mesh_for(semantic, semantic_mesh)
+    key = _cache_key(mesh, navmesh, semantic, up, s, semantic_mesh)
     target = Path(out) if out is not None else cache_dir() / "imported" / f"{mesh.stem}-{key[:16]}"
     if out is None and (target / "levels.json").is_file():
         return [ImportedLevel(load_scene(p), y) for p, y in _levels_dir(target)]
-    _build(mesh, navmesh, up, s, key, target)
+    _build(mesh, navmesh, up, s, key, target, semantic, semantic_mesh)
     return [ImportedLevel(load_scene(p), y) for p, y in _levels_dir(target)]
 
 
 def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: str,
-           target: Path) -> None:
+           target: Path, semantic: Path | None = None, semantic_mesh: Path | None = None
+           ) -> None:
     from tampnav_bench.scenes.spec import write_json
 
+    sem = None
+    if semantic is not None:
+        from tampnav_bench.scenes.importers.semantics import read_semantics
+
+        sem = read_semantics(semantic, semantic_mesh)
     parts = load_mesh(mesh, up=up, texture_max_px=s.texture_max_px, n_colours=s.n_colours)
     nm_levels, mask_for = _navmesh_levels(navmesh)
     if s.levels is not None:
@@ -559,11 +688,13 @@ def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: st
                       "mesh_sha256": mesh_sha, "floor_y": round(fy, 6), "level": k, "up": up,
                       "navmesh": navmesh.name if navmesh else None,
                       "navmesh_sha256": _sha256_file(navmesh) if navmesh else None,
+                      "semantic": semantic.name if semantic else None,
                       "settings_sha256": hashlib.sha256(s.key().encode()).hexdigest()}
             (tmp / folder).mkdir()
             scene_id = f"import-{mesh.stem}-{key[:10]}-l{k}"
+            sgroups = None if sem is None else _semantic_groups(sem, fy - s.below_floor, z1, fy)
             stats = _write_level(tmp / folder, groups, s, scene_id, source,
-                                 mask_for(fy) if mask_for else None)
+                                 mask_for(fy) if mask_for else None, sgroups)
             index.append({"folder": folder, "floor_y": fy, "scene_id": scene_id, **stats})
         write_json(tmp / "levels.json", {"importer": IMPORTER_VERSION, "mesh": mesh.name,
                                          "mesh_sha256": mesh_sha, "levels": index})
