@@ -254,6 +254,35 @@ def test_hm3d_semantics_round_trip(meshes, tiny_scene, tmp_path):
         import_scene(meshes["glb"], semantic=lone, out=tmp_path / "bad")
 
 
+def test_navmesh_gives_levels_and_restricts_navigability(tmp_path):
+    """With a Habitat navmesh, the floor level comes from it and the stored map is the
+    intersection of the mesh-derived map and the navmesh's walkable cells."""
+    import trimesh
+
+    from tampnav_bench.scenes.importers.navmesh import floor_levels, navigable_mask, read_navmesh
+
+    nmf = DATA / "van-gogh-room.navmesh"
+    if not nmf.is_file():
+        pytest.skip(f"{nmf} not present")
+    nm = read_navmesh(nmf)
+    (fy,) = floor_levels(nm)
+    lo, hi = nm.bmin - 1.0, nm.bmax + 1.0  # a bare floor slab under the whole navmesh (y up)
+    slab = trimesh.creation.box(bounds=[[lo[0], fy - 0.1, lo[2]], [hi[0], fy, hi[2]]])
+    mesh = tmp_path / "floor.glb"
+    mesh.write_bytes(trimesh.Scene([slab]).export(file_type="glb"))
+    (lv,) = import_scene(mesh, navmesh=nmf, out=tmp_path / "nm")
+    assert lv.floor_y == pytest.approx(fy)
+    assert lv.scene.manifest["source"]["navmesh"] == nmf.name
+    nav = lv.scene.navmap()
+    bare = import_scene(mesh, out=tmp_path / "bare")[0].scene.navmap()
+    assert np.array_equal(nav.origin, bare.origin) and nav.shape == bare.shape
+    mask = navigable_mask(nm, fy, nav.origin, nav.cell, nav.shape)
+    assert np.array_equal(nav.navigable, mask & bare.navigable)
+    area = nav.navigable.sum() * nav.cell**2
+    assert area == pytest.approx(mask.sum() * nav.cell**2, rel=0.02) and area > 5
+    assert bare.navigable.sum() * bare.cell**2 > 3 * area
+
+
 def test_frames_level_helpers_round_trip():
     from tampnav_bench.episodes.frames import habitat_to_level, level_to_habitat
 
