@@ -8,11 +8,12 @@ Pipeline for each floor level (all deterministic, no random choice without a fix
    each refined to the area-weighted median height of its faces within ±5 cm).
 2. **Crop and shift**: faces whose centroid lies in [floor − ``below_floor``, next floor −
    ``below_floor``) belong to the level; heights are shifted so the floor is z = 0.
-3. **Roles** (no semantic files): upward faces near z = 0 are ``floor``, downward faces above
-   ``ceiling_min_z`` are ``ceiling``, near-vertical faces are ``wall``, the rest has no role
-   (semantic id 0).
-4. **Decimate** each (material, role) group with fast-simplification to its share of
-   ``triangle_budget``; UVs follow the surviving vertices (collapses replayed).
+3. **Decimate** each material's faces with fast-simplification to their share of
+   ``triangle_budget`` (open borders kept, so no cracks open); UVs follow the surviving
+   vertices (collapses replayed).
+4. **Roles** (no semantic files), per decimated face: upward faces near z = 0 are
+   ``floor``, downward faces above ``ceiling_min_z`` are ``ceiling``, near-vertical faces
+   are ``wall``, the rest has no role (semantic id 0).
 5. **Split** each group into spatially coherent meshes of ≤ ``max_faces_per_mesh`` faces.
 6. **Collision proxies** (group 3), never the hull of the house: the *undecimated* faces in
    the agent's height band are sampled (spacing ≤ cell/2) onto a ``collision_cell`` grid and
@@ -166,7 +167,8 @@ def _decimate(g: _Group, target: int) -> _Group:
 
     v, f, uv = _weld(g.vertices, g.faces, g.uv)
     if len(f) > target >= 4:
-        _, _, coll = fs.simplify(v, f, target_count=target, return_collapses=True)
+        _, _, coll = fs.simplify(v, f, target_count=target, return_collapses=True,
+                                 preserve_border=True)
         pv, pf, mapping = fs.replay_simplification(v.astype(np.float64), f.astype(np.int32), coll)
         if uv is not None:
             new_uv = np.zeros((len(pv), 2))
@@ -361,13 +363,24 @@ def _level_groups(parts: list[MeshPart], z0: float, z1: float, floor_z: float,
             continue
         v, f, uv = _compact(p.vertices, p.faces[sel], p.uv)
         v = v - np.array([0.0, 0.0, floor_z])
-        roles = _face_roles(v, f, s)
-        for role in ROLES:
-            m = roles == role
-            if m.any():
-                gv, gf, guv = _compact(v, f[m], uv)
-                groups.append(_Group(gv, gf, guv, p.material, role))
+        groups.append(_Group(v, f, uv, p.material, ""))
     return groups
+
+
+def _by_role(g: _Group, s: ImportSettings) -> list[_Group]:
+    """Split a (decimated) group by face role.
+
+    Decimating before the split keeps surfaces that meet (a wall running into the ceiling)
+    connected, so no cracks open between them.
+    """
+    roles = _face_roles(g.vertices, g.faces, s)
+    out = []
+    for role in ROLES:
+        m = roles == role
+        if m.any():
+            gv, gf, guv = _compact(g.vertices, g.faces[m], g.uv)
+            out.append(_Group(gv, gf, guv, g.material, role))
+    return out
 
 
 def _rasters(groups: list[_Group], s: ImportSettings):
@@ -472,10 +485,11 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
             assets.append(f'<material name="mat_{m.name}"{tex} rgba="{r} {gg} {b} {a}" '
                           f'specular="0.05" shininess="0.1"/>')
             mats[m.name] = f"mat_{m.name}"
-        for ci, piece in enumerate(_split(dg, s.max_faces_per_mesh)):
+        pieces = [p for rg in _by_role(dg, s) for p in _split(rg, s.max_faces_per_mesh)]
+        for ci, piece in enumerate(pieces):
             if not len(piece.faces):
                 continue
-            name = f"vis_{g.role or 'other'}_{gi:03d}_{ci:02d}"
+            name = f"vis_{piece.role or 'other'}_{gi:03d}_{ci:02d}"
             pv, puv = piece.vertices, piece.uv
             if len(pv) < 4:  # MuJoCo wants ≥ 4 vertices per mesh: add an unused centroid
                 pv = np.vstack([pv, pv.mean(axis=0)])
@@ -486,8 +500,8 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
                          f'material="{mats[m.name]}" group="{vis_group}" '
                          f'contype="0" conaffinity="0"/>')
             n_vis += len(piece.faces)
-            if g.role and sgroups is None:
-                roles[name] = g.role
+            if piece.role and sgroups is None:
+                roles[name] = piece.role
     objects: tuple = ()
     source_ids: dict[int, int] = {}
     if sgroups is not None:
