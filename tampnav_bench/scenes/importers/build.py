@@ -43,7 +43,10 @@ from tampnav_bench.errors import SceneError
 from tampnav_bench.scenes.importers.mesh import (
     MeshMaterial,
     MeshPart,
+    colour_palette,
     load_mesh,
+    palette_material,
+    quantise_faces,
     referenced_files,
 )
 from tampnav_bench.sim.agent import (
@@ -91,6 +94,7 @@ class _Group:
     uv: np.ndarray | None
     material: MeshMaterial
     role: str
+    colors: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------- helpers
@@ -106,18 +110,24 @@ def _normals_areas(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return c / np.maximum(a, 1e-12)[:, None], a / 2
 
 
-def _compact(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None):
+def _compact(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None, col=None):
+    """Drop unreferenced vertices (and their UVs / colours), renumbering the faces."""
     used, inv = np.unique(f.ravel(), return_inverse=True)
-    return v[used], inv.reshape(f.shape).astype(np.int64), None if uv is None else uv[used]
+    out = (v[used], inv.reshape(f.shape).astype(np.int64), None if uv is None else uv[used])
+    return out if col is None else (*out, col[used])
 
 
-def _weld(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None):
-    """Merge vertices equal in position (and UV) so the simplifier sees connected surfaces."""
+def _weld(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None, col=None):
+    """Merge vertices equal in position (and UV) so the simplifier sees connected surfaces.
+
+    Vertex colours do not split vertices (a merged vertex keeps its first colour).
+    """
     key = np.round(v, 5) if uv is None else np.hstack([np.round(v, 5), np.round(uv, 5)])
     _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
     f2 = inv.reshape(-1)[f]
     keep = (f2[:, 0] != f2[:, 1]) & (f2[:, 1] != f2[:, 2]) & (f2[:, 0] != f2[:, 2])
-    return v[first], f2[keep], None if uv is None else uv[first]
+    return (v[first], f2[keep], None if uv is None else uv[first],
+            None if col is None else col[first])
 
 
 def detect_levels(parts: list[MeshPart], s: ImportSettings) -> list[float]:
@@ -162,22 +172,28 @@ def _face_roles(v: np.ndarray, f: np.ndarray, s: ImportSettings) -> np.ndarray:
 
 
 def _decimate(g: _Group, target: int) -> _Group:
-    """Simplify a group to about ``target`` faces (UVs follow the surviving vertices)."""
+    """Simplify a group to about ``target`` faces (UVs, colours follow surviving vertices)."""
     import fast_simplification as fs
 
-    v, f, uv = _weld(g.vertices, g.faces, g.uv)
+    v, f, uv, col = _weld(g.vertices, g.faces, g.uv, g.colors)
     if len(f) > target >= 4:
         _, _, coll = fs.simplify(v, f, target_count=target, return_collapses=True,
                                  preserve_border=True)
         pv, pf, mapping = fs.replay_simplification(v.astype(np.float64), f.astype(np.int32), coll)
-        if uv is not None:
-            new_uv = np.zeros((len(pv), 2))
+        attrs = []
+        for a in (uv, col):
+            if a is None:
+                attrs.append(None)
+                continue
+            na = np.zeros((len(pv), a.shape[1]))
             ok = mapping < len(pv)
-            new_uv[mapping[ok]] = uv[ok]
-            uv = new_uv
+            na[mapping[ok]] = a[ok]
+            attrs.append(na)
         v, f = np.asarray(pv, dtype=np.float64), np.asarray(pf, dtype=np.int64)
-        v, f, uv = _compact(v, f, uv)
-    return _Group(v, f, uv, g.material, g.role)
+        v, f, uv, col = _compact(v, f, attrs[0], attrs[1] if attrs[1] is not None
+                                 else np.zeros((len(v), 0)))
+        col = None if g.colors is None else col
+    return _Group(v, f, uv, g.material, g.role, col)
 
 
 def _decimate_all(groups: list[_Group], budget: int) -> list[_Group]:
@@ -361,10 +377,24 @@ def _level_groups(parts: list[MeshPart], z0: float, z1: float, floor_z: float,
         sel = (cz >= z0) & (cz < z1)
         if not sel.any():
             continue
-        v, f, uv = _compact(p.vertices, p.faces[sel], p.uv)
+        none = np.zeros((len(p.vertices), 0))
+        v, f, uv, col = _compact(p.vertices, p.faces[sel], p.uv,
+                                 p.colors if p.colors is not None else none)
         v = v - np.array([0.0, 0.0, floor_z])
-        groups.append(_Group(v, f, uv, p.material, ""))
+        groups.append(_Group(v, f, uv, p.material, "", col if p.colors is not None else None))
     return groups
+
+
+def _by_colour(g: _Group, palette: np.ndarray | None) -> list[_Group]:
+    """Split a vertex-coloured group into flat-colour groups (palette materials)."""
+    if g.colors is None or palette is None or not len(g.faces):
+        return [g]
+    label = quantise_faces(g.colors, g.faces, palette)
+    out = []
+    for j in np.unique(label).tolist():
+        gv, gf, guv = _compact(g.vertices, g.faces[label == j], g.uv)
+        out.append(_Group(gv, gf, guv, palette_material(palette, j), g.role))
+    return out
 
 
 def _by_role(g: _Group, s: ImportSettings) -> list[_Group]:
@@ -450,7 +480,8 @@ def _obj_bytes(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None) -> bytes:
 
 
 def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: str,
-                 source: dict, navmesh_mask, sgroups: list[_SemGroup] | None = None) -> dict:
+                 source: dict, navmesh_mask, sgroups: list[_SemGroup] | None = None,
+                 palette: np.ndarray | None = None) -> dict:
     """Write one level folder (model.xml, assets, semantics.json, navmap, scene.json)."""
     import mujoco
 
@@ -473,7 +504,9 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
     # With semantic files the visuals are RGB-only (group 1) and the semantic mesh, split by
     # instance, is the semantic pass (group 2), as furniture is in procedural houses.
     vis_group = GROUP_STRUCTURE if sgroups is None else GROUP_FURNITURE_MERGED
-    for gi, (g, dg) in enumerate(zip(groups, _decimate_all(groups, budget), strict=True)):
+    flat = [(gi, cg) for gi, dg in enumerate(_decimate_all(groups, budget))
+            for cg in _by_colour(dg, palette)]
+    for gi, g in flat:
         m = g.material
         if m.name not in mats:
             r, gg, b, a = m.rgba
@@ -485,11 +518,11 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
             assets.append(f'<material name="mat_{m.name}"{tex} rgba="{r} {gg} {b} {a}" '
                           f'specular="0.05" shininess="0.1"/>')
             mats[m.name] = f"mat_{m.name}"
-        pieces = [p for rg in _by_role(dg, s) for p in _split(rg, s.max_faces_per_mesh)]
+        pieces = [p for rg in _by_role(g, s) for p in _split(rg, s.max_faces_per_mesh)]
         for ci, piece in enumerate(pieces):
             if not len(piece.faces):
                 continue
-            name = f"vis_{piece.role or 'other'}_{gi:03d}_{ci:02d}"
+            name = f"vis_{piece.role or 'other'}_{gi:03d}_{m.name}_{ci:02d}"
             pv, puv = piece.vertices, piece.uv
             if len(pv) < 4:  # MuJoCo wants ≥ 4 vertices per mesh: add an unused centroid
                 pv = np.vstack([pv, pv.mean(axis=0)])
@@ -681,7 +714,8 @@ def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: st
         from tampnav_bench.scenes.importers.semantics import read_semantics
 
         sem = read_semantics(semantic, semantic_mesh)
-    parts = load_mesh(mesh, up=up, texture_max_px=s.texture_max_px, n_colours=s.n_colours)
+    parts = load_mesh(mesh, up=up, texture_max_px=s.texture_max_px)
+    palette = colour_palette(parts, s.n_colours)
     nm_levels, mask_for = _navmesh_levels(navmesh)
     if s.levels is not None:
         levels = sorted(float(x) for x in s.levels)
@@ -708,7 +742,7 @@ def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: st
             scene_id = f"import-{mesh.stem}-{key[:10]}-l{k}"
             sgroups = None if sem is None else _semantic_groups(sem, fy - s.below_floor, z1, fy)
             stats = _write_level(tmp / folder, groups, s, scene_id, source,
-                                 mask_for(fy) if mask_for else None, sgroups)
+                                 mask_for(fy) if mask_for else None, sgroups, palette)
             index.append({"folder": folder, "floor_y": fy, "scene_id": scene_id, **stats})
         write_json(tmp / "levels.json", {"importer": IMPORTER_VERSION, "mesh": mesh.name,
                                          "mesh_sha256": mesh_sha, "levels": index})

@@ -8,12 +8,13 @@ convention) maps positions with :func:`tampnav_bench.episodes.frames.habitat_to_
 Materials: a base-colour texture becomes a PNG (MuJoCo 4.0.1 decodes only PNG; JPEG, WebP,
 ... are re-encoded) no larger than ``texture_max_px``; untextured materials keep their
 base colour. MuJoCo meshes carry no vertex colours, so vertex-coloured meshes (PLY scans,
-HM3D semantic GLBs) are *quantised*: each face takes the mean colour of its vertices and the
-faces are clustered into at most ``n_colours`` colours (k-means with a fixed seed), one
-material each. Decision: quantising costs nothing at render time and keeps geometry and
-colours exact per face; a baked texture atlas would keep per-vertex gradients but needs a
-UV unwrap of every face (hundreds of thousands of tiny charts) for little visible gain at
-the benchmark's 224-280 px views.
+HM3D semantic GLBs) are *quantised* after decimation (the colours ride along with the
+vertices): each face takes the mean colour of its vertices, the nearest of at most
+``n_colours`` palette colours (k-means over all faces with a fixed seed), one material
+each. Decision: quantising costs nothing at render time and keeps geometry exact with a
+face's colour within one palette step; a baked texture atlas would keep per-vertex
+gradients but needs a UV unwrap of every face (hundreds of thousands of tiny charts) for
+little visible gain at the benchmark's 224-280 px views.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ class MeshPart:
     faces: np.ndarray  # (F, 3) int64
     material: MeshMaterial
     uv: np.ndarray | None = None  # (N, 2) float64, OBJ convention (v up)
+    colors: np.ndarray | None = None  # (N, 4) float64 in [0, 1]: vertex colours
 
     @property
     def n_faces(self) -> int:
@@ -104,27 +106,37 @@ def _to_frame(v: np.ndarray, up: str) -> np.ndarray:
     return habitat_to_mujoco_pos(v) if up == "y" else v.copy()
 
 
-def _quantise(parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]], n_colours: int,
-              seed: int) -> list[MeshPart]:
-    """Split vertex-coloured meshes (v, f, per-face rgba) into ≤ n_colours flat materials."""
-    from scipy.cluster.vq import kmeans2, vq
+VERTEX_COLOUR = MeshMaterial("vertex_colours", (1.0, 1.0, 1.0, 1.0))
 
-    cols = np.vstack([c for _, _, c in parts])
-    k = min(n_colours, len(np.unique(np.round(cols, 3), axis=0)))
+
+def colour_palette(parts: list[MeshPart], n_colours: int, seed: int = 0) -> np.ndarray | None:
+    """≤ n_colours RGBA centres (k-means, fixed seed) of the vertex-coloured parts' faces."""
+    from scipy.cluster.vq import kmeans2
+
+    cols = [p.colors[p.faces].mean(axis=1) for p in parts if p.colors is not None]
+    if not cols:
+        return None
+    c = np.vstack(cols)
     rng = np.random.default_rng(seed)
-    sample = cols if len(cols) <= 50_000 else cols[rng.choice(len(cols), 50_000, replace=False)]
+    sample = c if len(c) <= 50_000 else c[rng.choice(len(c), 50_000, replace=False)]
+    k = max(1, min(n_colours, len(np.unique(np.round(sample, 3), axis=0))))
     centres, _ = kmeans2(sample, k, seed=seed, minit="++", iter=20)
-    out: list[MeshPart] = []
-    for v, f, c in parts:
-        label, _ = vq(c, centres)
-        for j in np.unique(label):
-            rgba = _rgba(np.clip(centres[j], 0, 1))
-            out.append(MeshPart(v, f[label == j], MeshMaterial(f"q{j:02d}", rgba)))
-    return out
+    return np.clip(centres, 0.0, 1.0)
 
 
-def load_mesh(path: Path, *, up: str = "y", texture_max_px: int = 1024, n_colours: int = 24,
-              seed: int = 0) -> list[MeshPart]:
+def quantise_faces(colors: np.ndarray, faces: np.ndarray, palette: np.ndarray) -> np.ndarray:
+    """Palette index of each face (mean colour of its vertices, nearest centre)."""
+    from scipy.cluster.vq import vq
+
+    return vq(colors[faces].mean(axis=1), palette)[0]
+
+
+def palette_material(palette: np.ndarray, j: int) -> MeshMaterial:
+    """The flat material of palette entry ``j``."""
+    return MeshMaterial(f"q{j:02d}", _rgba(palette[j]))
+
+
+def load_mesh(path: Path, *, up: str = "y", texture_max_px: int = 1024) -> list[MeshPart]:
     """Load ``path`` as material-grouped parts in the MuJoCo frame; SceneError on bad input."""
     import trimesh
 
@@ -142,7 +154,6 @@ def load_mesh(path: Path, *, up: str = "y", texture_max_px: int = 1024, n_colour
     except Exception as e:  # trimesh raises many types on malformed files
         raise SceneError(f"{path}: cannot read mesh ({type(e).__name__}: {e})") from e
     parts: list[MeshPart] = []
-    coloured: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for g in geoms:
         if not isinstance(g, trimesh.Trimesh) or len(g.faces) == 0:
             continue  # point clouds, lines, cameras
@@ -153,13 +164,13 @@ def load_mesh(path: Path, *, up: str = "y", texture_max_px: int = 1024, n_colour
             parts.append(MeshPart(v, f, mat, uv if mat.png is not None else None))
         elif vis.kind == "vertex":
             vc = np.asarray(vis.vertex_colors, dtype=np.float64)[:, :4] / 255.0
-            coloured.append((v, f, vc[f].mean(axis=1)))
+            parts.append(MeshPart(v, f, VERTEX_COLOUR, colors=vc))
         elif vis.kind == "face":
-            coloured.append((v, f, np.asarray(vis.face_colors, dtype=np.float64)[:, :4] / 255.0))
+            fc = np.asarray(vis.face_colors, dtype=np.float64)[:, :4] / 255.0
+            parts.append(MeshPart(v[f].reshape(-1, 3), np.arange(3 * len(f)).reshape(-1, 3),
+                                  VERTEX_COLOUR, colors=np.repeat(fc, 3, axis=0)))
         else:
             parts.append(MeshPart(v, f, MeshMaterial("default", (0.8, 0.8, 0.8, 1.0))))
-    if coloured:
-        parts += _quantise(coloured, n_colours, seed)
     if not parts:
         raise SceneError(f"{path}: no triangles found")
     for p in parts:
