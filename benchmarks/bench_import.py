@@ -7,7 +7,7 @@ with ``tampnav_bench.scenes.export`` and imported twice: with the default triang
 import ≤ 60 s, observation ≤ 60 ms.
 
 Run: MUJOCO_GL=egl python benchmarks/bench_import.py [--scene house-gen-v1-small-s0003]
-     [--triangles 500000] [--format glb] [--reps 30]
+     [--triangles 500000] [--format glb] [--budgets 25000] [--reps 30]
 """
 
 from __future__ import annotations
@@ -56,7 +56,9 @@ def main() -> None:
     ap.add_argument("--scene", default="house-gen-v1-small-s0003")
     ap.add_argument("--triangles", type=int, default=500_000)
     ap.add_argument("--format", choices=("glb", "ply"), default="glb")
-    ap.add_argument("--budget", type=int, default=ImportSettings().triangle_budget)
+    ap.add_argument("--budgets", type=int, nargs="+",
+                    default=[ImportSettings().triangle_budget],
+                    help="triangle budgets to compare (default: ImportSettings' default)")
     ap.add_argument("--reps", type=int, default=30)
     args = ap.parse_args()
     house = get_scene(args.scene)
@@ -67,20 +69,22 @@ def main() -> None:
         print(f"export {args.scene} → {mesh.suffix}: {st['triangles']} triangles, "
               f"{st['bytes'] / 1e6:.1f} MB, {time.perf_counter() - t0:.1f} s")
         rows = []
-        for label, budget in (("decimated", args.budget), ("undecimated", 10**9)):
+        runs = [(f"budget {b}", b) for b in args.budgets] + [("undecimated", 10**9)]
+        for label, budget in runs:
             s = replace(ImportSettings(), triangle_budget=budget)
             t0 = time.perf_counter()
-            (lv,) = import_scene(mesh, out=Path(d) / label, settings=s)
+            (lv,) = import_scene(mesh, out=Path(d) / label.replace(" ", "_"), settings=s)
             t_imp = time.perf_counter() - t0
             ms = observe_ms(lv.scene, args.reps)
             n = lv.scene.manifest["import_stats"]["visual_triangles"]
             rows.append((label, n, t_imp, ms))
-            print(f"{label:>11}: {n:>8} visual triangles, import {t_imp:5.1f} s, "
+            print(f"{label:>13}: {n:>8} visual triangles, import {t_imp:5.1f} s, "
                   f"4-view observation median {ms:5.1f} ms")
         ms0 = observe_ms(house, args.reps)
-        print(f"{'procedural':>11}: original {args.scene}, observation median {ms0:5.1f} ms")
-        print(f"observation speed-up from decimation: {rows[1][3] / rows[0][3]:.2f}x "
-              f"(targets: import ≤ 60 s, observation ≤ 60 ms)")
+        print(f"{'procedural':>13}: original {args.scene}, observation median {ms0:5.1f} ms")
+        print(f"observation speed-up from decimation (first budget): "
+              f"{rows[-1][3] / rows[0][3]:.2f}x; vs the procedural original: "
+              f"{rows[0][3] / ms0:.2f}x (targets: import ≤ 60 s, observation ≤ 60 ms)")
 
 
 if __name__ == "__main__":
