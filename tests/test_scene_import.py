@@ -283,6 +283,44 @@ def test_navmesh_gives_levels_and_restricts_navigability(tmp_path):
     assert bare.navigable.sum() * bare.cell**2 > 3 * area
 
 
+def _write_obj_room(d: Path, colour=(200, 40, 40)) -> Path:
+    """A 4 × 3 m z-up OBJ room: textured floor (JPEG via MTL) and a 2.5 m wall slab at x = 2."""
+    from PIL import Image
+
+    Image.new("RGB", (16, 16), colour).save(d / "floor.jpg", quality=95)
+    (d / "room.mtl").write_text("newmtl floor\nKd 1 1 1\nmap_Kd floor.jpg\n"
+                                "newmtl wall\nKd 0.2 0.6 0.2\n")
+    v = [(-2, -1.5, 0), (2, -1.5, 0), (2, 1.5, 0), (-2, 1.5, 0)]
+    w = [(x, y, z) for x in (1.9, 2.0) for y in (-1.5, 1.5) for z in (0.0, 2.5)]
+    lines = ["mtllib room.mtl"] + [f"v {a} {b} {c}" for a, b, c in v + w]
+    lines += ["vt 0 0", "vt 2 0", "vt 2 2", "vt 0 2", "usemtl floor",
+              "f 1/1 2/2 3/3", "f 1/1 3/3 4/4", "usemtl wall"]
+    # wall box corners 5..12: (x, y, z) with x in (1.9, 2.0), y in (-1.5, 1.5), z in (0, 2.5)
+    quads = [(5, 6, 8, 7), (9, 11, 12, 10), (5, 9, 10, 6), (7, 8, 12, 11), (6, 10, 12, 8)]
+    for a, b, c, e in quads:
+        lines += [f"f {a} {b} {c}", f"f {a} {c} {e}"]
+    (d / "room.obj").write_text("\n".join(lines) + "\n")
+    return d / "room.obj"
+
+
+def test_obj_with_mtl_and_jpeg_texture(tmp_path, monkeypatch):
+    obj = _write_obj_room(tmp_path)
+    (lv,) = import_scene(obj, up="z", out=tmp_path / "o")
+    assert lv.floor_y == pytest.approx(0.0)
+    texs = list((lv.scene.path / "assets" / "textures").glob("*.png"))
+    assert len(texs) == 1 and texs[0].read_bytes()[:4] == b"\x89PNG"
+    nav = lv.scene.navmap()
+    assert nav.is_navigable(np.array([0.0, 0.0]))
+    assert not nav.is_navigable(np.array([1.95, 0.0]))  # inside the wall slab
+    assert not nav.is_navigable(np.array([1.85, 0.0]))  # closer than the agent radius
+    # The cache key covers the MTL's texture: a new JPEG is a new import.
+    monkeypatch.setenv("TAMPNAV_CACHE", str(tmp_path / "cache"))
+    a = import_scene(obj, up="z")[0].scene.path
+    _write_obj_room(tmp_path, colour=(10, 10, 200))
+    b = import_scene(obj, up="z")[0].scene.path
+    assert a != b
+
+
 def test_frames_level_helpers_round_trip():
     from tampnav_bench.episodes.frames import habitat_to_level, level_to_habitat
 
