@@ -186,6 +186,13 @@ def test_decimation_keeps_collision_and_meets_budget(meshes, imported, tmp_path)
     assert np.array_equal(lv.scene.navmap().navigable, full.navigable)
 
 
+def test_same_input_same_bytes(meshes, tmp_path):
+    s = ImportSettings(triangle_budget=3000)
+    a = import_scene(meshes["ply"], out=tmp_path / "a", settings=s)[0].scene.manifest
+    b = import_scene(meshes["ply"], out=tmp_path / "b", settings=s)[0].scene.manifest
+    assert a["files"] == b["files"] and len(a["files"]) > 10
+
+
 def test_cache_by_content_hash(meshes, tmp_path, monkeypatch):
     monkeypatch.setenv("TAMPNAV_CACHE", str(tmp_path / "cache"))
     s = ImportSettings(triangle_budget=3000)

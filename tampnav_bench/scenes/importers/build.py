@@ -36,6 +36,7 @@ import shutil
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -55,6 +56,9 @@ from tampnav_bench.sim.agent import (
     GROUP_STRUCTURE,
     AgentSpec,
 )
+
+if TYPE_CHECKING:
+    from tampnav_bench.scenes.scene import Scene
 
 IMPORTER_VERSION = "mesh-import-v1"
 ROLES = ("floor", "wall", "ceiling", "")
@@ -617,8 +621,9 @@ def _intersect(nav, mask: np.ndarray):
 class ImportedLevel:
     """One storey of an imported mesh: its scene folder and the source height of its floor."""
 
-    scene: object  # tampnav_bench.scenes.scene.Scene
+    scene: Scene
     floor_y: float
+    """Height of this storey's floor on the source's up axis (Habitat y for ``up="y"``)."""
 
 
 def _semantic_mesh_for(annotations: Path, given) -> Path:
@@ -700,13 +705,13 @@ def import_scene(mesh, *, navmesh=None, semantic=None, semantic_mesh=None, up: s
     target = Path(out) if out is not None else cache_dir() / "imported" / f"{mesh.stem}-{key[:16]}"
     if out is None and (target / "levels.json").is_file():
         return [ImportedLevel(load_scene(p), y) for p, y in _levels_dir(target)]
-    _build(mesh, navmesh, up, s, key, target, semantic, semantic_mesh)
+    _build(mesh, navmesh, up, s, key, target, semantic, semantic_mesh, overwrite=out is not None)
     return [ImportedLevel(load_scene(p), y) for p, y in _levels_dir(target)]
 
 
 def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: str,
-           target: Path, semantic: Path | None = None, semantic_mesh: Path | None = None
-           ) -> None:
+           target: Path, semantic: Path | None = None, semantic_mesh: Path | None = None,
+           overwrite: bool = True) -> None:
     from tampnav_bench.scenes.spec import write_json
 
     sem = None
@@ -746,9 +751,9 @@ def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: st
             index.append({"folder": folder, "floor_y": fy, "scene_id": scene_id, **stats})
         write_json(tmp / "levels.json", {"importer": IMPORTER_VERSION, "mesh": mesh.name,
                                          "mesh_sha256": mesh_sha, "levels": index})
-        if target.exists():
+        if overwrite and target.exists():
             shutil.rmtree(target)
-        try:
+        try:  # a concurrent importer of the same cache key may have won: keep its folder
             tmp.rename(target)
         except OSError:
             if not (target / "levels.json").is_file():
