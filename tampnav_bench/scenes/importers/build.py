@@ -13,7 +13,8 @@ Pipeline for each floor level (all deterministic, no random choice without a fix
    vertices (collapses replayed).
 4. **Roles** (no semantic files), per decimated face: upward faces near z = 0 are
    ``floor``, downward faces above ``ceiling_min_z`` are ``ceiling``, near-vertical faces
-   are ``wall``, the rest has no role (semantic id 0).
+   where vertical geometry reaches ``ceiling_min_z`` (±1 cell) are ``wall``; the rest
+   (furniture) has no role (semantic id 0).
 5. **Split** each group into spatially coherent meshes of ≤ ``max_faces_per_mesh`` faces.
 6. **Collision proxies** (group 3), never the hull of the house: the *undecimated* faces in
    the agent's height band are sampled (spacing ≤ cell/2) onto a ``collision_cell`` grid and
@@ -165,13 +166,27 @@ def detect_levels(parts: list[MeshPart], s: ImportSettings) -> list[float]:
     return sorted(levels)
 
 
-def _face_roles(v: np.ndarray, f: np.ndarray, s: ImportSettings) -> np.ndarray:
+def _face_roles(v: np.ndarray, f: np.ndarray, s: ImportSettings, tall=None) -> np.ndarray:
+    """Role of each face (``wall``, ``floor``, ``ceiling`` or ``""``).
+
+    ``tall`` = (origin, cell, grid of cells where near-vertical faces reach
+    ``ceiling_min_z``): only vertical faces there (±1 cell) are walls, so the sides of
+    furniture get no role.
+    """
     n, _ = _normals_areas(v, f)
-    cz = v[f][:, :, 2].mean(axis=1)
+    c = v[f].mean(axis=1)
     roles = np.full(len(f), "", dtype=object)
-    roles[np.abs(n[:, 2]) < 0.35] = "wall"
-    roles[(n[:, 2] > 0.8) & (np.abs(cz) < 0.15)] = "floor"
-    roles[(n[:, 2] < -0.8) & (cz > s.ceiling_min_z)] = "ceiling"
+    vertical = np.abs(n[:, 2]) < 0.35
+    if tall is not None:
+        origin, cell, grid = tall
+        ij = np.floor((c[:, :2] - origin) / cell).astype(np.int64)
+        ok = (ij >= 0).all(axis=1) & (ij[:, 0] < grid.shape[1]) & (ij[:, 1] < grid.shape[0])
+        at = np.zeros(len(f), dtype=bool)
+        at[ok] = grid[ij[ok, 1], ij[ok, 0]]
+        vertical &= at
+    roles[vertical] = "wall"
+    roles[(n[:, 2] > 0.8) & (np.abs(c[:, 2]) < 0.15)] = "floor"
+    roles[(n[:, 2] < -0.8) & (c[:, 2] > s.ceiling_min_z)] = "ceiling"
     return roles
 
 
@@ -401,13 +416,13 @@ def _by_colour(g: _Group, palette: np.ndarray | None) -> list[_Group]:
     return out
 
 
-def _by_role(g: _Group, s: ImportSettings) -> list[_Group]:
+def _by_role(g: _Group, s: ImportSettings, tall=None) -> list[_Group]:
     """Split a (decimated) group by face role.
 
     Decimating before the split keeps surfaces that meet (a wall running into the ceiling)
     connected, so no cracks open between them.
     """
-    roles = _face_roles(g.vertices, g.faces, s)
+    roles = _face_roles(g.vertices, g.faces, s, tall)
     out = []
     for role in ROLES:
         m = roles == role
@@ -418,7 +433,7 @@ def _by_role(g: _Group, s: ImportSettings) -> list[_Group]:
 
 
 def _rasters(groups: list[_Group], s: ImportSettings):
-    """(origin, cell, obstacle grid, support grid) of a level from its undecimated faces."""
+    """(origin, cell, obstacle, support, tall-wall grids) of a level from undecimated faces."""
     from scipy import ndimage
 
     lo, hi = s.agent.height_band()
@@ -428,6 +443,7 @@ def _rasters(groups: list[_Group], s: ImportSettings):
     shape = tuple((np.ceil((allv[:, :2].max(axis=0) - origin) / cell) + 2).astype(int))[::-1]
     obs = np.zeros(shape, dtype=bool)
     sup = np.zeros(shape, dtype=bool)
+    tall = np.zeros(shape, dtype=bool)
     for g in groups:
         tri = g.vertices[g.faces]
         zmin, zmax = tri[:, :, 2].min(axis=1), tri[:, :, 2].max(axis=1)
@@ -439,6 +455,10 @@ def _rasters(groups: list[_Group], s: ImportSettings):
         fl = (n[:, 2] > 0.8) & (np.abs(tri[:, :, 2].mean(axis=1)) < 0.15)
         if fl.any():
             _mark(sup, sample_triangles(tri[fl], cell / 2), origin, cell)
+        hi_v = (np.abs(n[:, 2]) < 0.35) & (zmax >= s.ceiling_min_z)
+        if hi_v.any():
+            pts = sample_triangles(tri[hi_v], cell / 2)
+            _mark(tall, pts[pts[:, 2] >= s.ceiling_min_z], origin, cell)
     sup = ndimage.binary_fill_holes(ndimage.binary_closing(sup, iterations=1) | sup)
     holes, n = ndimage.label(~obs)
     if n:
@@ -446,7 +466,7 @@ def _rasters(groups: list[_Group], s: ImportSettings):
         small = size < s.max_hole_area
         small[0] = False
         obs |= small[holes]
-    return origin, cell, obs, sup
+    return origin, cell, obs, sup, ndimage.binary_dilation(tall, iterations=1)
 
 
 def _collision_xml(origin, cell, obs, sup, s: ImportSettings) -> tuple[list[str], int, int]:
@@ -496,7 +516,7 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
     tex_dir, mesh_dir = tmp / "assets" / "textures", tmp / "assets" / "meshes"
     tex_dir.mkdir(parents=True)
     mesh_dir.mkdir(parents=True)
-    origin, cell, obs, sup = _rasters(groups, s)
+    origin, cell, obs, sup, tall = _rasters(groups, s)
     if not sup.any():
         raise SceneError(f"{source['mesh']}: level {source['level']} has no floor faces at "
                          f"height {source['floor_y']:.3f}")
@@ -522,7 +542,8 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
             assets.append(f'<material name="mat_{m.name}"{tex} rgba="{r} {gg} {b} {a}" '
                           f'specular="0.05" shininess="0.1"/>')
             mats[m.name] = f"mat_{m.name}"
-        pieces = [p for rg in _by_role(g, s) for p in _split(rg, s.max_faces_per_mesh)]
+        pieces = [p for rg in _by_role(g, s, (origin, cell, tall))
+                  for p in _split(rg, s.max_faces_per_mesh)]
         for ci, piece in enumerate(pieces):
             if not len(piece.faces):
                 continue
