@@ -186,6 +186,26 @@ def test_decimation_keeps_collision_and_meets_budget(meshes, imported, tmp_path)
     assert np.array_equal(lv.scene.navmap().navigable, full.navigable)
 
 
+def test_unlit_shading_shows_colours_as_stored(tmp_path):
+    """``shading="unlit"`` (habitat-sim's look for scans): a floor pixel is its texture colour."""
+    from tampnav_bench.sim.simulator import Simulator
+
+    obj = _write_obj_room(tmp_path, colour=(200, 40, 40))
+    (lv,) = import_scene(obj, up="z", out=tmp_path / "u",
+                         settings=ImportSettings(shading="unlit"))
+    sim = Simulator(lv.scene)
+    try:
+        sim.set_pose(-1.0, 0.0, 0.0)
+        obs = sim.observe()
+        h, w = obs.rgb.shape[1:3]
+        floor = obs.rgb[0, h - 5, w // 2].astype(int)  # the floor just ahead, front view
+        assert np.abs(floor - [200, 40, 40]).max() <= 3
+    finally:
+        sim.close()
+    with pytest.raises(SceneError, match="shading"):
+        ImportSettings(shading="flat")
+
+
 def test_same_input_same_bytes(meshes, tmp_path):
     s = ImportSettings(triangle_budget=3000)
     a = import_scene(meshes["ply"], out=tmp_path / "a", settings=s)[0].scene.manifest

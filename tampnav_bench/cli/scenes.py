@@ -51,6 +51,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     help="output folder (default: the import cache, keyed by content hash)")
     im.add_argument("--triangle-budget", type=int, default=None,
                     help="visual triangles per storey after decimation")
+    im.add_argument("--shading", choices=("lit", "unlit"), default="lit",
+                    help="unlit: show textures as stored (habitat-sim's look for MP3D/HM3D)")
     im.set_defaults(func=_import)
 
     ls = ssub.add_parser("list", help="scenes available locally (committed and cached)")
@@ -86,7 +88,7 @@ def _import(args: argparse.Namespace) -> int:
 
     from tampnav_bench.scenes.importers import ImportSettings, import_scene
 
-    s = ImportSettings()
+    s = ImportSettings(shading=args.shading)
     if args.triangle_budget is not None:
         s = replace(s, triangle_budget=args.triangle_budget)
     t0 = time.perf_counter()
