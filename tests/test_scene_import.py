@@ -348,6 +348,18 @@ def test_obj_with_mtl_and_jpeg_texture(tmp_path, monkeypatch):
     assert a != b
 
 
+def test_level_without_geometry_is_skipped_and_recorded(meshes, tmp_path):
+    import json
+
+    levels = import_scene(meshes["glb"], out=tmp_path / "s",
+                          settings=ImportSettings(levels=(0.0, 7.0)))
+    assert [lv.floor_y for lv in levels] == [0.0]
+    idx = json.loads((tmp_path / "s" / "levels.json").read_text())
+    assert idx["skipped"] == [{"floor_y": 7.0, "level": 1, "reason": "no faces"}]
+    with pytest.raises(SceneError, match="no level could be imported"):
+        import_scene(meshes["glb"], out=tmp_path / "t", settings=ImportSettings(levels=(9.0,)))
+
+
 def test_frames_level_helpers_round_trip():
     from tampnav_bench.episodes.frames import habitat_to_level, level_to_habitat
 

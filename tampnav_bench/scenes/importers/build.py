@@ -100,6 +100,10 @@ class ImportSettings:
         return json.dumps(asdict(self), sort_keys=True)
 
 
+class _NoFloor(SceneError):
+    """A level without floor faces (skipped and recorded in levels.json)."""
+
+
 @dataclass
 class _Group:
     vertices: np.ndarray
@@ -526,8 +530,8 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
     mesh_dir.mkdir(parents=True)
     origin, cell, obs, sup, tall = _rasters(groups, s)
     if not sup.any():
-        raise SceneError(f"{source['mesh']}: level {source['level']} has no floor faces at "
-                         f"height {source['floor_y']:.3f}")
+        raise _NoFloor(f"{source['mesh']}: level {source['level']} has no floor faces at "
+                       f"height {source['floor_y']:.3f}")
     total = sum(len(g.faces) for g in groups)
     budget = s.triangle_budget
     assets, geoms, roles = [], [], {}
@@ -768,10 +772,14 @@ def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: st
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
-        index = []
+        index: list[dict] = []
+        skipped: list[dict] = []
         for k, fy in enumerate(levels):
             z1 = levels[k + 1] - s.below_floor if k + 1 < len(levels) else math.inf
             groups = _level_groups(parts, fy - s.below_floor, z1, fy, s)
+            if not groups:
+                skipped.append({"level": k, "floor_y": fy, "reason": "no faces"})
+                continue
             folder = f"level{k}"
             source = {"kind": "import", "importer": IMPORTER_VERSION, "mesh": mesh.name,
                       "mesh_sha256": mesh_sha, "floor_y": round(fy, 6), "level": k, "up": up,
@@ -782,11 +790,19 @@ def _build(mesh: Path, navmesh: Path | None, up: str, s: ImportSettings, key: st
             (tmp / folder).mkdir()
             scene_id = f"import-{mesh.stem}-{key[:10]}-l{k}"
             sgroups = None if sem is None else _semantic_groups(sem, fy - s.below_floor, z1, fy)
-            stats = _write_level(tmp / folder, groups, s, scene_id, source,
-                                 mask_for(fy) if mask_for else None, sgroups, palette)
+            try:
+                stats = _write_level(tmp / folder, groups, s, scene_id, source,
+                                     mask_for(fy) if mask_for else None, sgroups, palette)
+            except _NoFloor as e:  # e.g. a navmesh level the mesh has no floor for
+                shutil.rmtree(tmp / folder)
+                skipped.append({"level": k, "floor_y": fy, "reason": str(e)})
+                continue
             index.append({"folder": folder, "floor_y": fy, "scene_id": scene_id, **stats})
+        if not index:
+            raise SceneError(f"{mesh}: no level could be imported ({skipped})")
         write_json(tmp / "levels.json", {"importer": IMPORTER_VERSION, "mesh": mesh.name,
-                                         "mesh_sha256": mesh_sha, "levels": index})
+                                         "mesh_sha256": mesh_sha, "levels": index,
+                                         "skipped": skipped})
         if overwrite and target.exists():
             shutil.rmtree(target)
         try:  # a concurrent importer of the same cache key may have won: keep its folder
