@@ -281,6 +281,33 @@ def test_hm3d_semantics_round_trip(meshes, tiny_scene, tmp_path):
         import_scene(meshes["glb"], semantic=lone, out=tmp_path / "bad")
 
 
+def test_mp3d_semantics_round_trip(meshes, tiny_scene, tmp_path):
+    """MP3D-style .house + z-up _semantic.ply: instances land in place (same semantic image as
+    the original once classes go through mpcat40 and back), regions name the rooms."""
+    from tampnav_bench.scenes.categories import SEMANTIC_CLASSES, class_id
+    from tampnav_bench.scenes.export import MPCAT40, export_mp3d_semantics
+    from tampnav_bench.scenes.importers.build import tampnav_category
+    from tampnav_bench.sim.simulator import Simulator
+
+    house, _ = export_mp3d_semantics(tiny_scene, tmp_path, "tiny0")
+    (lv,) = import_scene(meshes["glb"], semantic=house, out=tmp_path / "mp3d")
+    back = {c: tampnav_category(MPCAT40.get(c, (40, "misc"))[1]) for c in SEMANTIC_CLASSES[1:]}
+    lut = np.array([0] + [class_id(b) if b else 0 for b in back.values()])
+    expected = sorted(b for o in tiny_scene.spec.objects if (b := back[o.category]))
+    assert sorted(o.category for o in lv.scene.spec.objects) == expected
+    assert {o.room for o in lv.scene.spec.objects} <= {"kitchen", "living room"}
+    a, b = Simulator(tiny_scene), Simulator(lv.scene)
+    try:
+        for pose in [(4.0, 2.0, 0.0), (1.2, 1.5, 1.0)]:
+            a.set_pose(*pose)
+            b.set_pose(*pose)
+            oa, ob = a.observe(semantic=True), b.observe(semantic=True)
+            assert (lut[oa.semantic] == ob.semantic).mean() > 0.98
+    finally:
+        a.close()
+        b.close()
+
+
 def test_navmesh_gives_levels_and_restricts_navigability(tmp_path):
     """With a Habitat navmesh, the floor level comes from it and the stored map is the
     intersection of the mesh-derived map and the navmesh's walkable cells."""

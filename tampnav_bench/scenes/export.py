@@ -221,3 +221,82 @@ def export_hm3d_semantics(scene, out_dir: Path, name: str) -> tuple[Path, Path]:
     glb.write_bytes(sc.export(file_type="glb"))
     txt.write_text("\n".join(lines) + "\n")
     return glb, txt
+
+
+#: tampnav class → (mpcat40 index, name) for MP3D-style exports; others become ``misc``.
+MPCAT40 = {
+    "wall": (1, "wall"), "floor": (2, "floor"), "chair": (3, "chair"),
+    "dining_table": (5, "table"), "desk": (5, "table"), "coffee_table": (5, "table"),
+    "side_table": (5, "table"), "painting": (6, "picture"), "cabinet": (7, "cabinet"),
+    "sofa": (10, "sofa"), "bed": (11, "bed"), "dresser": (13, "chest_of_drawers"),
+    "plant": (14, "plant"), "sink": (15, "sink"), "ceiling": (17, "ceiling"),
+    "toilet": (18, "toilet"), "mirror": (21, "mirror"), "tv": (22, "tv_monitor"),
+    "shower": (23, "shower"), "bathtub": (25, "bathtub"), "kitchen_counter": (26, "counter"),
+    "lamp": (28, "lighting"), "shelf": (31, "shelving"), "bookshelf": (31, "shelving"),
+    "armchair": (34, "seating"), "bench": (34, "seating"),
+}  # fmt: skip
+_MP3D_REGION = {"bedroom": "b", "bathroom": "a", "kitchen": "k", "living_room": "l",
+                "dining_room": "d", "office": "o", "hallway": "h", "laundry": "j",
+                "closet": "c", "entryway": "e"}
+
+
+def export_mp3d_semantics(scene, out_dir: Path, name: str) -> tuple[Path, Path]:
+    """Write MP3D-style ``name.house`` + ``name_semantic.ply`` (z-up scan frame).
+
+    One object per structure geom and per object instance, categories through
+    :data:`MPCAT40` (unknown → ``misc``), one region per room; the PLY carries each face's
+    ``object_id``. Same scan-like face selection as :func:`export_house`, not densified.
+    """
+    import trimesh
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    root = ET.fromstring(scene.model_path.read_text())
+    meshes = {m.get("name"): m.get("file") for m in root.iter("mesh")}
+    objs = {o.instance_id: o for o in scene.spec.objects}
+    rooms = {r.name: i for i, r in enumerate(scene.spec.rooms)}
+    verts, faces, ids, records = [], [], [], []
+    n = 0
+    for g in root.iter("geom"):
+        role = scene.roles.get(g.get("name", ""))
+        if role is None or g.get("type") != "mesh":
+            continue
+        o = objs[int(role.split(":")[1])] if role.startswith("object:") else None
+        category, region = (o.category, rooms.get(o.room, -1)) if o else (role, -1)
+        m = trimesh.load(scene.path / "assets" / "meshes" / meshes[g.get("mesh")],
+                         process=False, maintain_order=True)
+        v, f = np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+        f = f[_scan_visible(v, f, scene.spec.wall_height, g.get("name", ""))]
+        oid = len(records)
+        verts.append(v)
+        faces.append(f + n)
+        ids.append(np.full(len(f), oid, dtype=np.int32))
+        n += len(v)
+        records.append((oid, region, category, v.mean(axis=0)))
+    cats = sorted({c for _, _, c, _ in records})
+    cat_index = {c: i for i, c in enumerate(cats)}
+    (bx0, by0), (bx1, by1) = scene.spec.bounds
+    h = scene.spec.wall_height
+    box = f"{bx0} {by0} 0 {bx1} {by1} {h}"
+    z5 = "0 0 0 0 0"
+    lines = ["ASCII 1.1",
+             f"H {name} - 0 0 0 0 0 {len(records)} {len(cats)} {len(rooms)} 0 1 {z5} {box} {z5}",
+             f"L 0 {len(rooms)} - {(bx0 + bx1) / 2} {(by0 + by1) / 2} 1 {box} {z5}"]
+    for r in scene.spec.rooms:
+        xy = np.array(r.polygon)
+        (x0, y0), (x1, y1) = xy.min(axis=0), xy.max(axis=0)
+        lines.append(f"R {rooms[r.name]} 0 0 0 {_MP3D_REGION.get(r.type, 'z')} "
+                     f"{(x0 + x1) / 2} {(y0 + y1) / 2} 0 {x0} {y0} 0 {x1} {y1} {h} {h} 0 0 0 0")
+    for c in cats:
+        idx, mp = MPCAT40.get(c, (40, "misc"))
+        lines.append(f"C {cat_index[c]} {cat_index[c]} {c} {idx} {mp} {z5}")
+    for oid, region, c, p in records:
+        lines.append(f"O {oid} {region} {cat_index[c]} {p[0]:.4f} {p[1]:.4f} {p[2]:.4f} "
+                     f"1 0 0 0 1 0 0.5 0.5 0.5 0 0 0 0 0 0 0 0")
+    house = out_dir / f"{name}.house"
+    house.write_text("\n".join(lines) + "\n")
+    mesh = trimesh.Trimesh(np.vstack(verts), np.vstack(faces), process=False)
+    mesh.face_attributes["object_id"] = np.concatenate(ids)
+    ply = out_dir / f"{name}_semantic.ply"
+    ply.write_bytes(mesh.export(file_type="ply", encoding="binary"))
+    return house, ply
