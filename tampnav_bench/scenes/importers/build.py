@@ -17,8 +17,9 @@ Pipeline for each floor level (all deterministic, no random choice without a fix
    (furniture) has no role (semantic id 0).
 5. **Split** each group into spatially coherent meshes of ≤ ``max_faces_per_mesh`` faces.
 6. **Collision proxies** (group 3), never the hull of the house: the *undecimated* faces in
-   the agent's height band are sampled (spacing ≤ cell/2) onto a ``collision_cell`` grid and
-   the occupied cells merged into axis-aligned boxes (greedy rectangles) spanning the band;
+   the agent's height band are sampled (spacing ≤ cell/2) onto a ``collision_cell`` grid,
+   the occupied cells merged into axis-aligned boxes (greedy rectangles) spanning the band,
+   each box cut to the extent of the samples inside it (walls keep their true faces);
    floor faces near z = 0 give the support raster (closed by one cell, holes filled — scans
    lack the floor under furniture), merged into boxes whose top is exactly z = 0.
 7. **Navigability**: :meth:`NavMap.from_model` on those proxies (what the simulator and
@@ -281,10 +282,22 @@ def sample_triangles(tri: np.ndarray, step: float, max_n: int = 256,
     return np.vstack(out) if out else np.zeros((0, 3))
 
 
-def _mark(grid: np.ndarray, pts: np.ndarray, origin: np.ndarray, cell: float) -> None:
+def _mark(grid: np.ndarray, pts: np.ndarray, origin: np.ndarray, cell: float,
+          extent: np.ndarray | None = None) -> None:
+    """Mark the cells holding ``pts``.
+
+    ``extent`` (4, ny, nx: xmin, xmax, ymin, ymax) gets the points' bounds in each cell.
+    """
     ij = np.floor((pts[:, :2] - origin) / cell).astype(np.int64)
     ok = (ij[:, 0] >= 0) & (ij[:, 1] >= 0) & (ij[:, 0] < grid.shape[1]) & (ij[:, 1] < grid.shape[0])
-    grid[ij[ok, 1], ij[ok, 0]] = True
+    iy, ix = ij[ok, 1], ij[ok, 0]
+    grid[iy, ix] = True
+    if extent is not None:
+        x, y = pts[ok, 0], pts[ok, 1]
+        np.minimum.at(extent[0], (iy, ix), x)
+        np.maximum.at(extent[1], (iy, ix), x)
+        np.minimum.at(extent[2], (iy, ix), y)
+        np.maximum.at(extent[3], (iy, ix), y)
 
 
 def greedy_boxes(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
@@ -445,7 +458,11 @@ def _by_role(g: _Group, s: ImportSettings, tall=None) -> list[_Group]:
 
 
 def _rasters(groups: list[_Group], s: ImportSettings):
-    """(origin, cell, obstacle, support, tall-wall grids) of a level from undecimated faces."""
+    """Rasters of a level from its undecimated faces.
+
+    Returns (origin, cell, (obstacle grid, its per-cell sample extents), support grid,
+    tall-wall grid).
+    """
     from scipy import ndimage
 
     lo, hi = s.agent.height_band()
@@ -456,13 +473,14 @@ def _rasters(groups: list[_Group], s: ImportSettings):
     obs = np.zeros(shape, dtype=bool)
     sup = np.zeros(shape, dtype=bool)
     tall = np.zeros(shape, dtype=bool)
+    ext = np.stack([np.full(shape, np.inf), np.full(shape, -np.inf)] * 2)
     for g in groups:
         tri = g.vertices[g.faces]
         zmin, zmax = tri[:, :, 2].min(axis=1), tri[:, :, 2].max(axis=1)
         band = (zmax > lo) & (zmin < hi)
         if band.any():
             pts = sample_triangles(tri[band], cell / 2)
-            _mark(obs, pts[(pts[:, 2] >= lo) & (pts[:, 2] <= hi)], origin, cell)
+            _mark(obs, pts[(pts[:, 2] >= lo) & (pts[:, 2] <= hi)], origin, cell, ext)
         n, _ = _normals_areas(g.vertices, g.faces)
         fl = (n[:, 2] > 0.8) & (np.abs(tri[:, :, 2].mean(axis=1)) < 0.15)
         if fl.any():
@@ -478,28 +496,54 @@ def _rasters(groups: list[_Group], s: ImportSettings):
         small = size < s.max_hole_area
         small[0] = False
         obs |= small[holes]
-    return origin, cell, obs, sup, ndimage.binary_dilation(tall, iterations=1)
+    return origin, cell, (obs, ext), sup, ndimage.binary_dilation(tall, iterations=1)
+
+
+def _tight(rect: tuple[int, int, int, int], origin, cell, ext, pad: float = 0.005):
+    """XY bounds of an obstacle rectangle shrunk to the geometry sampled inside it (± pad).
+
+    Cells hold whole 5 cm squares; the faces in them may cover a sliver, so boxes are cut
+    to the samples' extent and walls keep their true faces (cells filled as enclosed
+    pockets hold no samples and keep the cell bounds).
+    """
+    iy0, iy1, ix0, ix1 = rect
+    lo = origin + cell * np.array([ix0, iy0])
+    hi = origin + cell * np.array([ix1, iy1])
+    e = ext[:, iy0:iy1, ix0:ix1]
+    if not np.isfinite(e[0]).any():
+        return lo, hi
+    tlo = np.array([e[0].min(), e[2].min()]) - pad
+    thi = np.array([e[1].max(), e[3].max()]) + pad
+    empty = ~np.isfinite(e[0])  # hole cells: their squares stay whole
+    if empty.any():
+        gy, gx = np.nonzero(empty)
+        tlo = np.minimum(tlo, origin + cell * np.array([ix0 + gx.min(), iy0 + gy.min()]))
+        thi = np.maximum(thi, origin + cell * np.array([ix0 + gx.max() + 1, iy0 + gy.max() + 1]))
+    return np.maximum(lo, tlo), np.minimum(hi, thi)
 
 
 def _collision_xml(origin, cell, obs, sup, s: ImportSettings) -> tuple[list[str], int, int]:
     lo, hi = s.agent.height_band()
+    obs, ext = obs
     xml = []
-    nb = ns = 0
+    counts = {"obs": 0, "floor": 0}
     for kind, mask, (z0, z1), ct in (("obs", obs, (lo, hi), 1), ("floor", sup, (-0.05, 0.0), 4)):
-        for k, (iy0, iy1, ix0, ix1) in enumerate(greedy_boxes(mask)):
-            c = origin + cell * np.array([(ix0 + ix1) / 2, (iy0 + iy1) / 2])
-            h = cell * np.array([(ix1 - ix0) / 2, (iy1 - iy0) / 2])
+        for k, rect in enumerate(greedy_boxes(mask)):
+            iy0, iy1, ix0, ix1 = rect
+            if kind == "obs":
+                blo, bhi = _tight(rect, origin, cell, ext)
+            else:
+                blo = origin + cell * np.array([ix0, iy0])
+                bhi = origin + cell * np.array([ix1, iy1])
+            c, h = (blo + bhi) / 2, (bhi - blo) / 2
             xml.append(
                 f'<geom name="col_{kind}_{k}" type="box" '
                 f'size="{h[0]:.4f} {h[1]:.4f} {(z1 - z0) / 2:.4f}" '
                 f'pos="{c[0]:.4f} {c[1]:.4f} {(z0 + z1) / 2:.4f}" group="{GROUP_COLLISION}" '
                 f'contype="{ct}" conaffinity="0"/>'
             )
-            if kind == "obs":
-                nb += 1
-            else:
-                ns += 1
-    return xml, nb, ns
+            counts[kind] += 1
+    return xml, counts["obs"], counts["floor"]
 
 
 def _obj_bytes(v: np.ndarray, f: np.ndarray, uv: np.ndarray | None) -> bytes:
@@ -581,7 +625,7 @@ def _write_level(tmp: Path, groups: list[_Group], s: ImportSettings, scene_id: s
         assets += a2
         geoms += g2
     col, n_obs, n_sup = _collision_xml(origin, cell, obs, sup, s)
-    ys, xs = np.nonzero(sup)
+    ys, xs = np.nonzero(sup)  # bounds of the support
     lo_xy = origin + cell * np.array([xs.min(), ys.min()])
     hi_xy = origin + cell * np.array([xs.max() + 1, ys.max() + 1])
     cx, cy = (lo_xy + hi_xy) / 2
