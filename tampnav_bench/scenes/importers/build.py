@@ -19,7 +19,8 @@ Pipeline for each floor level (all deterministic, no random choice without a fix
 6. **Collision proxies** (group 3), never the hull of the house: the *undecimated* faces in
    the agent's height band are sampled (spacing ≤ cell/2) onto a ``collision_cell`` grid,
    the occupied cells merged into axis-aligned boxes (greedy rectangles) spanning the band,
-   each box cut to the extent of the samples inside it (walls keep their true faces);
+   each box cut to the extent of the samples inside it (walls keep their true faces, a
+   picture widens only its own stretch of wall);
    floor faces near z = 0 give the support raster (closed by one cell, holes filled — scans
    lack the floor under furniture), merged into boxes whose top is exactly z = 0.
 7. **Navigability**: :meth:`NavMap.from_model` on those proxies (what the simulator and
@@ -495,31 +496,44 @@ def _rasters(groups: list[_Group], s: ImportSettings):
         size = np.bincount(holes.ravel()) * cell * cell
         small = size < s.max_hole_area
         small[0] = False
-        obs |= small[holes]
+        filled = small[holes] & ~obs
+        obs |= filled
+        gy, gx = np.nonzero(filled)  # filled pockets are solid: their whole squares
+        ext[0][gy, gx] = origin[0] + cell * gx
+        ext[1][gy, gx] = origin[0] + cell * (gx + 1)
+        ext[2][gy, gx] = origin[1] + cell * gy
+        ext[3][gy, gx] = origin[1] + cell * (gy + 1)
     return origin, cell, (obs, ext), sup, ndimage.binary_dilation(tall, iterations=1)
 
 
-def _tight(rect: tuple[int, int, int, int], origin, cell, ext, pad: float = 0.005):
-    """XY bounds of an obstacle rectangle shrunk to the geometry sampled inside it (± pad).
+def _tight(rect: tuple[int, int, int, int], origin, cell, ext, pad: float = 0.001,
+           tol: float = 0.01) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Boxes (lo, hi) covering an obstacle rectangle, cut to the geometry sampled inside it.
 
-    Cells hold whole 5 cm squares; the faces in them may cover a sliver, so boxes are cut
-    to the samples' extent and walls keep their true faces (cells filled as enclosed
-    pockets hold no samples and keep the cell bounds).
+    Cells hold whole 5 cm squares while the faces in them may cover a sliver, so the
+    rectangle is cut into runs of cells along its long side whose cross extent agrees within
+    ``tol``, each box bounded by its samples (± ``pad``): a wall's box face is the wall's face,
+    and a picture on the wall widens only its own stretch.
     """
     iy0, iy1, ix0, ix1 = rect
-    lo = origin + cell * np.array([ix0, iy0])
-    hi = origin + cell * np.array([ix1, iy1])
     e = ext[:, iy0:iy1, ix0:ix1]
-    if not np.isfinite(e[0]).any():
-        return lo, hi
-    tlo = np.array([e[0].min(), e[2].min()]) - pad
-    thi = np.array([e[1].max(), e[3].max()]) + pad
-    empty = ~np.isfinite(e[0])  # hole cells: their squares stay whole
-    if empty.any():
-        gy, gx = np.nonzero(empty)
-        tlo = np.minimum(tlo, origin + cell * np.array([ix0 + gx.min(), iy0 + gy.min()]))
-        thi = np.maximum(thi, origin + cell * np.array([ix0 + gx.max() + 1, iy0 + gy.max() + 1]))
-    return np.maximum(lo, tlo), np.minimum(hi, thi)
+    along_x = (ix1 - ix0) >= (iy1 - iy0)
+    if not along_x:  # work along y: swap the axes
+        e = e[[2, 3, 0, 1]].transpose(0, 2, 1)
+    # Every obstacle cell holds samples (or is a filled pocket with its square's bounds).
+    a_lo, a_hi = e[0].min(axis=0), e[1].max(axis=0)  # per column along the long side
+    c_lo, c_hi = e[2].min(axis=0), e[3].max(axis=0)
+    out = []
+    start = 0
+    n = len(a_lo)
+    for j in range(1, n + 1):
+        if j < n and abs(c_lo[j] - c_lo[start]) <= tol and abs(c_hi[j] - c_hi[start]) <= tol:
+            continue
+        lo = np.array([np.min(a_lo[start:j]), np.min(c_lo[start:j])]) - pad
+        hi = np.array([np.max(a_hi[start:j]), np.max(c_hi[start:j])]) + pad
+        out.append((lo, hi) if along_x else (lo[::-1], hi[::-1]))
+        start = j
+    return out
 
 
 def _collision_xml(origin, cell, obs, sup, s: ImportSettings) -> tuple[list[str], int, int]:
@@ -528,13 +542,15 @@ def _collision_xml(origin, cell, obs, sup, s: ImportSettings) -> tuple[list[str]
     xml = []
     counts = {"obs": 0, "floor": 0}
     for kind, mask, (z0, z1), ct in (("obs", obs, (lo, hi), 1), ("floor", sup, (-0.05, 0.0), 4)):
-        for k, rect in enumerate(greedy_boxes(mask)):
+        boxes = []
+        for rect in greedy_boxes(mask):
             iy0, iy1, ix0, ix1 = rect
             if kind == "obs":
-                blo, bhi = _tight(rect, origin, cell, ext)
+                boxes += _tight(rect, origin, cell, ext)
             else:
-                blo = origin + cell * np.array([ix0, iy0])
-                bhi = origin + cell * np.array([ix1, iy1])
+                boxes.append((origin + cell * np.array([ix0, iy0]),
+                              origin + cell * np.array([ix1, iy1])))
+        for k, (blo, bhi) in enumerate(boxes):
             c, h = (blo + bhi) / 2, (bhi - blo) / 2
             xml.append(
                 f'<geom name="col_{kind}_{k}" type="box" '
