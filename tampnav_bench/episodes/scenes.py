@@ -78,9 +78,10 @@ def _import_level(scenes_dir: Path, scene_id: str, start_y: float) -> ResolvedSc
     except ImportError as e:
         raise SceneError(f"scene {scene_id!r}: {scenes_dir / scene_id} is not a tampnav scene "
                          f"and mesh import is not available here ({e})") from None
-    # Semantic sidecars (files.semantic_mesh / semantic_annotations) are passed here once
-    # import_scene accepts them; mesh-import-v1 takes the navmesh only.
-    level = level_for(files.mesh, start_y, navmesh=files.navmesh)
+    # MP3D .house + _semantic.ply or HM3D .semantic.txt + .semantic.glb, when both are there.
+    sem = ({"semantic": files.semantic_annotations, "semantic_mesh": files.semantic_mesh}
+           if files.semantic_annotations is not None and files.semantic_mesh is not None else {})
+    level = level_for(files.mesh, start_y, navmesh=files.navmesh, **sem)
     return ResolvedScene(str(level.scene.path), float(level.floor_y), "import")
 
 

@@ -1,7 +1,9 @@
 """Check a split's episodes against the scenes they run in (``tampnav-bench episodes validate``).
 
 Per scene (the file's ``scene_id``) and overall: episodes; the share of starts, goals and
-reference points on the navigability map (``NavMap.is_navigable``: the agent disc fits there);
+reference points on the navigability map (``NavMap.answers``: navigable, or within the
+simulator's 2-cell snap of it, as every geodesic query treats points; Habitat's references hug
+walls at exactly the agent radius, which a 5 cm erosion may put just off the navigable cells);
 the share of episodes whose goal is reachable from the start; and the median and p90 of
 ``|our geodesic / info.geodesic_distance − 1|`` over episodes that carry one (Habitat's own
 geodesic, so this compares our navmap with Habitat's navmesh).
@@ -32,7 +34,7 @@ MIN_SHARE = 0.95
 #: Largest median and p90 of |our geodesic / info.geodesic_distance − 1|.
 MAX_RATIO_ERR = {"median": 0.05, "p90": 0.15}
 #: Version of these checks and thresholds (printed with the table).
-VALIDATE_VERSION = "validate-v1"
+VALIDATE_VERSION = "validate-v2"
 
 SHARES = ("starts_on_map", "goals_on_map", "reference_on_map", "reachable")
 
@@ -104,14 +106,14 @@ def _check_scene(episodes: Sequence[Episode]) -> tuple[_Counts, list[float]]:
         nav = navmaps[ep.scene_id]
         c.episodes += 1
         start = ep.start_xyz_mj[:2]
-        c.starts += nav.is_navigable(start)
+        c.starts += nav.answers(start)
         if not ep.has_goal:
             continue
         c.scored += 1
         goal = ep.goal_xyz_mj[:2]
-        c.goals += nav.is_navigable(goal)
+        c.goals += nav.answers(goal)
         ref = ep.reference_path_mj[:, :2]
-        c.ref_on += sum(nav.is_navigable(p) for p in ref)
+        c.ref_on += sum(nav.answers(p) for p in ref)
         c.ref_all += len(ref)
         c.off_storey += off_storey(ep)
         geo = nav.geodesic(start, goal)

@@ -608,6 +608,14 @@ class NavMap:
             return p
         return self._nearest_navigable(p, SNAP_CELLS * self.cell)
 
+    def answers(self, xy: Point) -> bool:
+        """Whether geodesic queries answer for ``xy``: navigable, or within SNAP_CELLS of it.
+
+        Habitat's references hug walls at exactly the agent radius, which a grid erosion can put
+        a cell outside the navigable set; such points are still on the map for every query.
+        """
+        return self._snap_near(xy) is not None
+
     def sample_navigable(
         self, rng: np.random.Generator, component: int | None = None
     ) -> np.ndarray:
