@@ -20,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     k = dsub.add_parser("keynodes", help="mine key nodes of expert trajectories (paper Alg. 1)")
     _common(k)
-    k.add_argument("--figure", type=int, default=6, metavar="N",
+    k.add_argument("--figure", type=int, default=4, metavar="N",
                    help="episodes drawn in keynodes_map.png (0: no figure)")
     k.set_defaults(func=_keynodes)
 
@@ -52,7 +52,7 @@ def _config(args: argparse.Namespace):
 
 
 def _keynodes(args: argparse.Namespace) -> int:
-    from tampnav_bench.data.keynode_report import mine_split, plot_keynodes
+    from tampnav_bench.data.keynode_report import mine_split, pick_episodes, plot_keynodes
 
     summary = mine_split(args.benchmark, args.split, args.out, sample=args.sample,
                          sample_seed=args.sample_seed, limit=args.limit, config=_config(args),
@@ -60,8 +60,7 @@ def _keynodes(args: argparse.Namespace) -> int:
     print(json.dumps(summary, indent=2))
     if args.figure > 0:
         lines = [json.loads(ln) for ln in (args.out / "keynodes.jsonl").open()]
-        # The longest trajectories show the filtering and the padding best.
-        pick = sorted(lines, key=lambda ln: -ln["frames"])[: args.figure]
+        pick = pick_episodes(lines, args.figure)
         cap = (f"tampnav-bench data keynodes --benchmark {args.benchmark} --split {args.split}"
                f" (sem={args.sem}, vis={args.vis}; D_min=2 m, D_max=6 m; labels: step:S)")
         print(plot_keynodes(pick, args.out / "keynodes_map.png", cap))

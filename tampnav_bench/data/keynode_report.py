@@ -78,35 +78,59 @@ def mine_split(benchmark: str, split: str, out: Path, *, sample: int | None = No
     return summary
 
 
+def pick_episodes(lines: list[dict[str, Any]], n: int) -> list[dict[str, Any]]:
+    """A deterministic mix for the figure: the longest padded ones, then upper-quartile ones."""
+    padded = sorted((ln for ln in lines if ln["padded"]), key=lambda ln: (-ln["frames"],
+                                                                           ln["episode_id"]))
+    q3 = sorted(ln["frames"] for ln in lines)[3 * len(lines) // 4] if lines else 0
+    typical = sorted((ln for ln in lines if ln["frames"] == q3 and not ln["padded"]),
+                     key=lambda ln: ln["episode_id"])
+    pick = padded[: n // 2]
+    pick += [ln for ln in typical if ln not in pick][: n - len(pick)]
+    return pick
+
+
 def plot_keynodes(lines: list[dict[str, Any]], path: Path, caption: str | None = None) -> Path:
-    """Key nodes of a few episodes on their house maps (greedy ★, padded ◆, other decisions ·)."""
+    """Key nodes of a few episodes on their house maps (greedy ★, padded ◆, other decisions ·).
+
+    Each panel is cropped to the trajectory (± 2.5 m); numbers are decision indices and, at
+    key nodes, the importance S.
+    """
     from tampnav_bench.analysis.plots import draw_basemap, figure, save
     from tampnav_bench.scenes.scene import get_scene
 
-    n = len(lines)
-    cols = min(n, 3)
-    rows = (n + cols - 1) // cols
-    fig, axes = figure(rows, cols, size=(4.2 * cols, 4.0 * rows), squeeze=False)
-    for ax, ln in zip(axes.ravel(), lines):
+    boxes = []
+    for ln in lines:
+        t = np.array(ln["trajectory"])[:, :2]
+        boxes.append((t.min(axis=0) - 2.5, t.max(axis=0) + 2.5))
+    heights = [float(np.clip(8.0 * (hi[1] - lo[1]) / (hi[0] - lo[0]), 1.4, 3.0))
+               for lo, hi in boxes]
+    fig, axes = figure(len(lines), 1, size=(8.5, sum(heights) + 0.5 * len(lines) + 0.4),
+                       squeeze=False, gridspec_kw={"height_ratios": heights})
+    for ax, ln, (lo, hi) in zip(axes.ravel(), lines, boxes):
         draw_basemap(ax, get_scene(ln["scene_id"]))
         traj = np.array(ln["trajectory"])
         xy = np.array(ln["xy"])
         ax.plot(traj[:, 0], traj[:, 1], color="#0072B2", lw=1.0, zorder=4)
-        ax.scatter(xy[:, 0], xy[:, 1], s=10, color="#0072B2", zorder=5, label="decision")
+        ax.scatter(xy[:, 0], xy[:, 1], s=12, color="#0072B2", zorder=5, label="decision")
         g, p = ln["greedy"], ln["padded"]
-        ax.scatter(xy[g, 0], xy[g, 1], s=110, marker="*", color="#D55E00", zorder=6,
-                   label="key node (greedy)")
+        ax.scatter(xy[g, 0], xy[g, 1], s=140, marker="*", color="#D55E00", zorder=6,
+                   label="key node (greedy, top 30 % & D_min)")
         if p:
-            ax.scatter(xy[p, 0], xy[p, 1], s=50, marker="D", color="#E69F00", zorder=6,
-                       label="key node (padding)")
+            ax.scatter(xy[p, 0], xy[p, 1], s=55, marker="D", color="#E69F00", zorder=6,
+                       label="key node (padding, D_max)")
         for i, (x, y) in enumerate(xy):
-            ax.annotate(f"{i}:{ln['score'][i]:.2f}", (x, y), fontsize=5, xytext=(3, 3),
-                        textcoords="offset points", zorder=7)
-        ax.plot(*traj[0, :2], "o", color="#009E73", ms=5, zorder=6)
-        ax.set_title(f"episode {ln['episode_id']}: {len(ln['nodes'])}/{ln['frames']} key nodes",
-                     fontsize=7)
+            label = f"{i}: S={ln['score'][i]:.2f}" if i in ln["nodes"] else str(i)
+            ax.annotate(label, (x, y), fontsize=5.5, xytext=(3, 4), textcoords="offset points",
+                        zorder=7)
+        ax.plot(*traj[0, :2], "o", color="#009E73", ms=6, zorder=6, label="start")
+        ax.plot(*traj[-1, :2], "s", color="#CC79A7", ms=5, zorder=6, label="stop")
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        for text in ax.texts:
+            text.set_clip_on(True)
+        ax.set_title(f"episode {ln['episode_id']} ({ln['scene_id']}): {len(ln['nodes'])}/"
+                     f"{ln['frames']} key nodes", fontsize=7)
         ax.tick_params(labelsize=5)
-    for ax in axes.ravel()[n:]:
-        ax.axis("off")
-    axes.ravel()[0].legend(fontsize=5, loc="lower left")
+    axes.ravel()[0].legend(fontsize=5, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return save(fig, path, caption)
