@@ -53,9 +53,11 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--reasoning", choices=("auto", "dense", "fixed", "never"), default=None,
                    help="when the agent reasons: model decides (auto), every step, every "
                         "third step (fixed), never")
-    g.add_argument("--backend", default=None, help="model backend: reference (built-in) or "
-                                                    "openai (any OpenAI-compatible server)")
-    g.add_argument("--model", default=None, help="model name for --backend openai")
+    g.add_argument("--backend", default=None, help="model backend: reference (built-in), "
+                                                    "openai (any OpenAI-compatible server) or "
+                                                    "transformers (a local HF VLM)")
+    g.add_argument("--model", default=None, help="model name (openai) or local folder "
+                                                  "(transformers)")
     g.add_argument("--base-url", default=None, help="server URL (default: $OPENAI_BASE_URL)")
     g.add_argument("--memory", default=None, help="memory mode: at-mem, no-sti, full, uniform")
     p.add_argument("--record", action="store_true",

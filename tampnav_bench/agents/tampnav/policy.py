@@ -99,8 +99,11 @@ class TampNavConfig:
                              "format_retries >= 0")
         if self.max_consecutive_failures < 1 or self.working_frames < 0:
             raise ValueError("need max_consecutive_failures >= 1, working_frames >= 0")
-        if self.backend != "openai" and (self.model is not None or self.base_url is not None):
-            raise ValueError(f"model/base_url are for backend 'openai', not {self.backend!r}")
+        if self.backend not in ("openai", "transformers") and self.model is not None:
+            raise ValueError(f"model is for backends 'openai' and 'transformers', not "
+                             f"{self.backend!r}")
+        if self.backend != "openai" and self.base_url is not None:
+            raise ValueError(f"base_url is for backend 'openai', not {self.backend!r}")
         if "api_key" in self.backend_options:
             raise ValueError("pass the API key as $OPENAI_API_KEY, not as a policy argument "
                              "(policy arguments are written to config.json)")
@@ -115,6 +118,9 @@ class TampNavConfig:
                     "retries": self.retries, "backoff": self.backoff,
                     "max_tokens": self.max_tokens, "temperature": self.temperature,
                     "response_format": self.response_format, **self.backend_options}
+        if self.backend == "transformers":
+            return {"model": self.model, "max_tokens": self.max_tokens,
+                    "temperature": self.temperature, **self.backend_options}
         return dict(self.backend_options)
 
     def to_json(self) -> dict[str, Any]:

@@ -16,6 +16,8 @@ from tampnav_bench.agents.tampnav.backends.base import (
 BACKENDS: dict[str, str] = {
     "reference": "tampnav_bench.agents.tampnav.backends.reference:ReferenceBackend",
     "openai": "tampnav_bench.agents.tampnav.backends.openai_backend:OpenAIBackend",
+    "transformers":
+        "tampnav_bench.agents.tampnav.backends.transformers_backend:TransformersBackend",
 }
 
 
