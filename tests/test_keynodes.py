@@ -121,3 +121,23 @@ def test_mine_with_the_offline_text_scorer_prefers_frames_showing_the_landmark()
     assert int(np.argmax(kn.s_sem)) == 6 and 6 in kn.greedy
     assert kn.s_vis.tolist() == [0.0] * 10  # identical images: no transition anywhere
     assert all(b - a == 1 or 1.5 * (b - a) <= 6.0 for a, b in zip(kn.nodes, kn.nodes[1:]))
+
+
+def test_split_summary_shares_and_figure_pick():
+    from tampnav_bench.data.keynode_report import pick_episodes, summarize
+
+    lines = [{"episode_id": str(i), "frames": f, "nodes": list(range(k)), "padded": p}
+             for i, (f, k, p) in enumerate([(4, 1, []), (10, 4, [3]), (5, 1, []), (5, 2, [])])]
+    s = summarize(lines, KeyNodeConfig())
+    assert s["frames"] == 24 and s["share_pooled"] == round(8 / 24, 4)
+    assert s["share_mean"] == round((0.25 + 0.4 + 0.2 + 0.4) / 4, 4)
+    assert s["padded_share_of_nodes"] == 0.125 and s["episodes_with_padding"] == 1
+    assert [ln["episode_id"] for ln in pick_episodes(lines, 2)] == ["1", "2"]
+
+
+def test_data_command_is_registered():
+    from tampnav_bench.cli.main import build_parser
+
+    args = build_parser().parse_args(["data", "sft", "--split", "train", "--out", "x",
+                                      "--limit", "5"])
+    assert args.data_command == "sft" and args.limit == 5

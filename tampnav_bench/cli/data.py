@@ -4,6 +4,7 @@ Usage::
 
     tampnav-bench data keynodes --benchmark r2r-proc-v1 --split val_unseen --sample 400 --out DIR
     tampnav-bench data sft --benchmark r2r-proc-v1 --split train --out out/sft --limit 600
+    tampnav-bench data show out/sft --key-node --out sample.png
 """
 
 from __future__ import annotations
@@ -30,6 +31,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--reasoning", choices=("auto", "dense", "fixed", "never"), default="auto",
                    help="the agent's reasoning mode whose prompts the samples use")
     s.set_defaults(func=_sft)
+
+    v = dsub.add_parser("show", help="render one SFT sample (views, prompt, target) as PNG")
+    v.add_argument("folder", type=Path)
+    v.add_argument("--index", type=int, default=0, help="n-th matching sample")
+    v.add_argument("--key-node", action="store_true", help="only samples with a CoT target")
+    v.add_argument("--min-step", type=int, default=0, help="only samples at this step or later")
+    v.add_argument("--out", type=Path, required=True)
+    v.set_defaults(func=_show)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -77,3 +86,18 @@ def _sft(args: argparse.Namespace) -> int:
     summary = export_sft(cfg, args.out, progress=not args.no_progress)
     print(json.dumps(summary, indent=2))
     return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from tampnav_bench.data.sft import load_sft, render_sample
+    from tampnav_bench.errors import TampNavError
+
+    match = (s for s in load_sft(args.folder)
+             if (s.key_node or not args.key_node) and s.step >= args.min_step)
+    for i, sample in enumerate(match):
+        if i == args.index:
+            cap = (f"tampnav-bench data show {args.folder} --index {args.index}"
+                   f"{' --key-node' if args.key_node else ''} (CoT: template stand-in)")
+            print(render_sample(sample, args.out, cap))
+            return 0
+    raise TampNavError(f"{args.folder}: fewer than {args.index + 1} matching samples")

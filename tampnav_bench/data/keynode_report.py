@@ -83,8 +83,8 @@ def pick_episodes(lines: list[dict[str, Any]], n: int) -> list[dict[str, Any]]:
     padded = sorted((ln for ln in lines if ln["padded"]), key=lambda ln: (-ln["frames"],
                                                                            ln["episode_id"]))
     q3 = sorted(ln["frames"] for ln in lines)[3 * len(lines) // 4] if lines else 0
-    typical = sorted((ln for ln in lines if ln["frames"] == q3 and not ln["padded"]),
-                     key=lambda ln: ln["episode_id"])
+    typical = sorted((ln for ln in lines if not ln["padded"]),
+                     key=lambda ln: (abs(ln["frames"] - q3), ln["episode_id"]))
     pick = padded[: n // 2]
     pick += [ln for ln in typical if ln not in pick][: n - len(pick)]
     return pick
