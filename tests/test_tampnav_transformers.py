@@ -93,3 +93,23 @@ def test_sampling_is_seeded(tiny):
         p = agent(tiny, temperature=1.0)
         texts.append(p.backend.decide(p.build_request(obs(0))).info["token_ids"])
     assert texts[0] == texts[1]
+
+
+@pytest.mark.slow
+def test_run_command_records_logprobs_per_decision(tiny, tmp_path):
+    import json
+
+    from tampnav_bench.cli.main import main
+
+    out = tmp_path / "run"
+    assert main(["run", "--policy", "tampnav", "--backend", "transformers", "--model",
+                 str(tiny), "--limit", "1", "--max-decisions", "2", "--policy-arg",
+                 "max_tokens=8", "--out", str(out), "--no-progress"]) == 0
+    rec = json.loads((out / "episodes.jsonl").read_text().splitlines()[0])
+    assert rec["error"] is None and len(rec["decisions"]) == 2
+    for d in rec["decisions"]:
+        b = d["extra"]["backend"]
+        assert len(b["logprobs"]) == len(b["token_ids"]) == 8
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["policy"]["config"]["backend_config"]["model_class"] == \
+        "LlavaForConditionalGeneration"
