@@ -63,7 +63,9 @@ class Frame:
         arr = self.rgb if kind == "rgb" else self.semantic
         if arr is None:
             raise ValueError(f"frame {self.step}: no {kind} images (the scorer needs them)")
-        return arr[self.view_names.index(name) if name in self.view_names else 0]
+        if name not in self.view_names:
+            raise ValueError(f"frame {self.step}: no view {name!r} (views: {self.view_names})")
+        return arr[self.view_names.index(name)]
 
 
 @runtime_checkable
