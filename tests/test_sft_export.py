@@ -98,3 +98,34 @@ def test_view_filter_flags_black_and_flat_images():
     assert view_problem(np.zeros((8, 8, 3), np.uint8), 10, 1) == "black"
     assert view_problem(np.full((8, 8, 3), 180, np.uint8), 10, 1) == "flat"
     assert view_problem(rng.integers(0, 255, (8, 8, 3), dtype=np.uint8), 10, 1) is None
+
+
+def test_route_events_and_template_cot_follow_the_privileged_progress():
+    from types import SimpleNamespace
+
+    from tampnav_bench.agents.tampnav.parsing import Decision
+    from tampnav_bench.data.sft import progress_indices, route_events, template_cot
+
+    ref = np.column_stack([np.arange(0, 10.01, 0.25), np.zeros(41)])
+    spec = SimpleNamespace(
+        objects=[SimpleNamespace(instance_id=7, category="coffee_table", colour="red")],
+        rooms=[SimpleNamespace(name="hall_1", type="hallway",
+                               polygon=((-1, -1), (5.1, -1), (5.1, 1), (-1, 1))),
+               SimpleNamespace(name="kitchen_1", type="kitchen",
+                               polygon=((5.1, -1), (11, -1), (11, 1), (5.1, 1)))])
+    info = {"mentions": {"landmarks": [{"id": 7, "at": 8, "colour": True}],
+                         "turns": [{"at": 30, "dir": "left"}], "rooms": ["hall_1", "kitchen_1"],
+                         "stop": {"kind": "landmark", "id": 7}}}
+    ev = route_events(info, ref, SimpleNamespace(spec=spec))
+    assert [(e.kind, e.at) for e in ev] == [("room", 0), ("landmark", 8), ("room", 21),
+                                            ("turn", 30), ("stop", 40)]
+    assert progress_indices(np.array([[0.0, 0.0], [3.0, 0.4], [2.0, 0.0]]), ref) == [0, 12, 12]
+    sem = np.zeros((4, 8, 8), int)
+    cot = template_cot(ev, 12, Decision("point", "front", 3, 4), sem, ("front", "left", "back",
+                                                                        "right"), 7.0)
+    assert cot.startswith("So far I have started in the hallway and passed the red coffee table.")
+    assert "Next I need to enter the kitchen; about 7.0 m remain" in cot
+    assert "in the front view" in cot
+    end = template_cot(ev, 40, Decision("stop"), sem, ("front",), 0.2)
+    assert "turned left" in end and "reached the red coffee table" in end and "stop here" in end
+    assert route_events({}, ref, SimpleNamespace(spec=spec)) == []

@@ -13,8 +13,10 @@ answer in the strict schema (:mod:`tampnav_bench.agents.tampnav.parsing`):
   moves the agent, and enters the memory as a plain step);
 * the last decision: ``{"action": "stop"}``;
 * ``think`` only at key nodes: a **template CoT** (:func:`template_cot`, version
-  ``COT_VERSION``) built from the privileged progress state (geodesic distance left, the
-  instruction's sub-goal at that progress, object labels in view from the semantic camera).
+  ``COT_VERSION``) built from the privileged progress state: what the instruction mentions
+  (the generator's ``info["mentions"]``: landmarks, turns, rooms, the stop, placed on the
+  reference path by :func:`route_events`) done so far and next, the geodesic metres left,
+  and the object labels in view from the semantic camera.
   It is a declared stand-in for the paper's Gemini-generated CoT. A key node's answer makes
   that step an anchor of the following prompts' memory, as at inference.
 
@@ -58,7 +60,7 @@ from tampnav_bench.data.keynodes import KEYNODE_VERSION, KeyNodeConfig, make_sco
 from tampnav_bench.errors import TampNavError
 
 SFT_SCHEMA_VERSION = "tampnav-sft-v1"
-COT_VERSION = "cot-template-v1"
+COT_VERSION = "cot-template-v2"
 IMAGE_TOKEN = "<image>"
 _LABEL = re.compile(r"^(?:current|step (\d+)) (\S+)$")
 
@@ -134,28 +136,108 @@ def _labels_text(semantic: np.ndarray | None, names: tuple[str, ...]) -> str:
     return "; ".join(parts) if parts else "only walls and floor"
 
 
-def template_cot(instruction: str, step_geo: float, start_geo: float, decision: Decision,
-                 semantic: np.ndarray | None, view_names: tuple[str, ...]) -> str:
-    """The stand-in CoT of a key node (see the module docstring), in the paper's three parts.
+@dataclass(frozen=True)
+class RouteEvent:
+    """One thing the instruction mentions, placed on the reference path."""
 
-    Task phase: the share of the route done (1 − geodesic left / geodesic at the start) and
-    the instruction sub-goal at that share; observation: object labels per view; action:
-    the chosen view, or arrival.
+    at: int
+    """Index into the reference locations (0.25 m apart) where it happens."""
+    kind: str
+    """``room``, ``turn``, ``landmark`` or ``stop`` (the order of events at one index)."""
+    done: str
+    """Past-tense phrase (``passed the white dresser``)."""
+    todo: str
+    """Imperative phrase (``pass the white dresser``)."""
+
+
+def route_events(info: dict[str, Any], reference: np.ndarray, scene: Any) -> list[RouteEvent]:
+    """The instruction's mentions (procedural benchmarks' ``info["mentions"]``) as events.
+
+    Landmarks and turns carry their reference index; a mentioned room's is the first reference
+    location inside its polygon after the previous room's; the stop is the last location.
+    Empty when the episode has no mentions (e.g. VLN-CE files).
     """
-    from tampnav_bench.agents.tampnav.instruction import parse_instruction
+    from matplotlib.path import Path as MplPath
 
-    goals = parse_instruction(instruction).subgoals
-    done = min(max(1.0 - step_geo / max(start_geo, 1e-6), 0.0), 1.0)
+    m = info.get("mentions") if isinstance(info, dict) else None
+    if not m:
+        return []
+    spec = scene.spec
+    objects = {o.instance_id: o for o in spec.objects}
+    rooms = {r.name: r for r in spec.rooms}
+    ev: list[RouteEvent] = []
+
+    def noun(obj_id: int, colour: bool) -> str:
+        o = objects.get(obj_id)
+        if o is None:
+            return "the landmark"
+        name = o.category.replace("_", " ")
+        return f"the {o.colour} {name}" if colour else f"the {name}"
+
+    for lm in m.get("landmarks", []):
+        n = noun(lm["id"], bool(lm.get("colour")))
+        ev.append(RouteEvent(int(lm["at"]), "landmark", f"passed {n}", f"pass {n}"))
+    for t in m.get("turns", []):
+        d = "turned around" if t["dir"] == "around" else f"turned {t['dir']}"
+        ev.append(RouteEvent(int(t["at"]), "turn", d, d.replace("turned", "turn")))
+    lo = 0
+    for k, name in enumerate(m.get("rooms", [])):
+        room = rooms.get(name)
+        if room is None:
+            continue
+        inside = MplPath(np.array(room.polygon)).contains_points(reference[lo:, :2])
+        if not inside.any():
+            continue
+        lo += int(np.argmax(inside))
+        word = room.type.replace("_", " ")
+        if k == 0:
+            ev.append(RouteEvent(0, "room", f"started in the {word}", f"leave the {word}"))
+        else:
+            ev.append(RouteEvent(lo, "room", f"entered the {word}", f"enter the {word}"))
+    stop = m.get("stop") or {}
+    last = len(reference) - 1
+    if stop.get("kind") == "landmark":
+        n = noun(stop["id"], any(lm["id"] == stop["id"] and lm.get("colour")
+                                 for lm in m.get("landmarks", [])))
+        ev.append(RouteEvent(last, "stop", f"reached {n}", f"stop at {n}"))
+    else:
+        ev.append(RouteEvent(last, "stop", "reached the destination", "stop at the destination"))
+    order = {"room": 0, "turn": 1, "landmark": 2, "stop": 3}
+    ev.sort(key=lambda e: (e.kind == "stop", e.at, order[e.kind]))
+    return ev
+
+
+def template_cot(events: list[RouteEvent], progress: int, decision: Decision,
+                 semantic: np.ndarray | None, view_names: tuple[str, ...],
+                 metres_left: float) -> str:
+    """The stand-in CoT of a key node in the paper's three parts (phase, observation, action).
+
+    Task phase from the privileged progress (the reference index ``progress`` the agent has
+    reached; events at or before it are done, the next one is the current sub-goal),
+    observation from the semantic camera's labels per view, action from the expert's choice.
+    """
     seen = _labels_text(semantic, view_names)
+    stop = next((e for e in events if e.kind == "stop"),
+                RouteEvent(0, "stop", "reached the destination", "stop at the destination"))
+    done = [e.done for e in events if e.at <= progress and e.kind != "stop"]
+    todo = [e.todo for e in events if e.at > progress and e.kind != "stop"]
+    past = ("So far I have " + " and ".join(done[-2:]) + ".") if done else "I have just started."
     if decision.action == "stop":
-        goal = goals[-1].describe()
-        return (f"I have covered the route ({step_geo:.1f} m from the goal). I see {seen}. "
-                f"This is {goal}, where the instruction ends, so I stop here.")
-    k = min(int(done * len(goals)), len(goals) - 1)
-    goal = goals[k].describe()
-    return (f"About {round(100 * done)}% of the route is behind me and {step_geo:.1f} m "
-            f"remain; the current part of the instruction is to reach {goal}. I see {seen}. "
+        return (f"{past} I see {seen}. I have {stop.done}, where the instruction ends, so I "
+                f"stop here.")
+    goal = todo[0] if todo else stop.todo
+    return (f"{past} Next I need to {goal}; about {metres_left:.1f} m remain. I see {seen}. "
             f"The way on is in the {decision.view} view, so I point at the floor there.")
+
+
+def progress_indices(xy: np.ndarray, reference: np.ndarray) -> list[int]:
+    """Reference index reached at each decision (nearest location, never going back)."""
+    out, lo = [], 0
+    for p in np.asarray(xy, dtype=float):
+        d = np.hypot(*(reference[lo:, :2] - p[:2]).T)
+        lo += int(np.argmin(d))
+        out.append(lo)
+    return out
 
 
 # --------------------------------------------------------------------------- samples
@@ -226,7 +308,12 @@ def trajectory_samples(traj: ExpertTrajectory, agent, kn_nodes: set[int],
     text = ep.instruction.instruction_text
     agent.reset(EpisodeInfo(ep.episode_id, ep.scene_id, text,
                             ep.instruction.language or "en-US"), 0)
-    start_geo = float(traj.record["d0"])
+    from tampnav_bench.data.expert import world_xy
+    from tampnav_bench.scenes.scene import get_scene
+
+    reference = np.asarray(traj.record["reference"], dtype=float)
+    events = route_events(ep.info, reference, get_scene(ep.scene_id))
+    reached = progress_indices(world_xy(traj), reference)
     out: list[dict] = []
     skipped: Counter = Counter()
     for i, step in enumerate(traj.steps):
@@ -241,9 +328,9 @@ def trajectory_samples(traj: ExpertTrajectory, agent, kn_nodes: set[int],
             target, why = None, "flat_target_view"
         think = None
         if target is not None and i in kn_nodes:
-            geo = float(obs.privileged.geodesic_to_goal) if obs.privileged else start_geo
-            think = template_cot(text, geo, start_geo, target, obs.semantic,
-                                 tuple(obs.view_names))
+            left = float(obs.privileged.geodesic_to_goal) if obs.privileged else float("nan")
+            think = template_cot(events, reached[i], target, obs.semantic,
+                                 tuple(obs.view_names), left)
             target = Decision(target.action, target.view, target.u, target.v, think)
         agent.memory.add(obs.step, obs.odometry, obs.rgb, tuple(obs.view_names), think)
         if target is None:
