@@ -302,15 +302,14 @@ class _ImageWriter:
 def trajectory_samples(traj: ExpertTrajectory, agent, kn_nodes: set[int],
                        writer: _ImageWriter, cfg: SFTConfig) -> tuple[list[dict], Counter]:
     """The samples of one trajectory, replayed through ``agent``'s prompt builder and memory."""
+    from tampnav_bench.data.expert import world_xy
     from tampnav_bench.policies.base import EpisodeInfo
+    from tampnav_bench.scenes.scene import get_scene
 
     ep = traj.episode
     text = ep.instruction.instruction_text
     agent.reset(EpisodeInfo(ep.episode_id, ep.scene_id, text,
                             ep.instruction.language or "en-US"), 0)
-    from tampnav_bench.data.expert import world_xy
-    from tampnav_bench.scenes.scene import get_scene
-
     reference = np.asarray(traj.record["reference"], dtype=float)
     events = route_events(ep.info, reference, get_scene(ep.scene_id))
     reached = progress_indices(world_xy(traj), reference)
