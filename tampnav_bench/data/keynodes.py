@@ -336,7 +336,7 @@ class ClipScorer:
             import torch
         except ModuleNotFoundError as e:
             raise ScorerUnavailable(f"scorer {self.name!r} needs open_clip and torch: "
-                                    f"pip install open_clip_torch") from e
+                                    "pip install 'tampnav-bench[clip]'") from e
         self._torch = torch
         self.model, _, self.preprocess = open_clip.create_model_and_transforms(
             model, pretrained=weights)
