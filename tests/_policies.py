@@ -96,3 +96,100 @@ class SnapshotWalker:
         return PolicyOutput(PointAction(view=int(rng.integers(0, 4)),
                                         u=int(rng.integers(w // 5, 4 * w // 5)), v=250),
                             reasoned=think, reasoning="why" if think else None)
+
+
+def _target(episode_id, targets) -> bool:
+    return str(episode_id) in {str(t) for t in targets}
+
+
+class Dies(FloorWalker):
+    """Kills its own process on its first decision of the episodes in ``how`` (id → way)."""
+
+    def __init__(self, how: dict | None = None, **kw) -> None:
+        super().__init__(**kw)
+        self.how = how or {}
+
+    def reset(self, episode, seed):
+        super().reset(episode, seed)
+        self.way = self.how.get(str(episode.episode_id))
+
+    def act(self, obs):
+        import ctypes
+        import os
+        import signal
+        import sys
+
+        if self.way == "exit":
+            os._exit(3)
+        if self.way == "segv":
+            ctypes.string_at(0)
+        if self.way == "sysexit":
+            sys.exit(4)
+        if self.way == "sigkill":
+            os.kill(os.getpid(), signal.SIGKILL)
+        return super().act(obs)
+
+
+class GilHang(FloorWalker):
+    """On the given episodes: a catastrophic regex (holds the GIL in C) or a busy loop.
+
+    Writes its pid to ``pid_file`` first, so the test can check the process was killed.
+    """
+
+    def __init__(self, targets=(), mode: str = "regex", pid_file: str = "", **kw) -> None:
+        super().__init__(**kw)
+        self.targets, self.mode, self.pid_file = tuple(targets), mode, pid_file
+
+    def reset(self, episode, seed):
+        super().reset(episode, seed)
+        self.hang = _target(episode.episode_id, self.targets)
+
+    def act(self, obs):
+        import os
+        import re
+
+        if self.hang:
+            if self.pid_file:
+                with open(self.pid_file, "a") as f:
+                    f.write(f"{os.getpid()}\n")
+            if self.mode == "regex":
+                re.match(r"(a+)+$", "a" * 64 + "b")
+            while True:
+                pass
+        return super().act(obs)
+
+
+class BadOutputs(FloorWalker):
+    """Unserialisable and non-finite ``extra``, then a non-numeric pixel, then stops."""
+
+    def act(self, obs):
+        if obs.step == 0:
+            return PolicyOutput(PointAction(view=0, u=100, v=250), extra={
+                "o": object(), "b": b"\x00raw", "nan": float("nan"), "inf": float("inf"),
+                "arr": np.array([1.0, np.nan]), "s": {1, 2}})
+        if obs.step == 1:
+            return PolicyOutput(PointAction(view=0, u="left", v=None))
+        return PolicyOutput(StopAction())
+
+
+class FailsWhenBroken(FloorWalker):
+    """Raises on every decision while ``$TAMPNAV_TEST_BROKEN`` is set (a bad key stand-in)."""
+
+    def act(self, obs):
+        import os
+
+        if os.environ.get("TAMPNAV_TEST_BROKEN"):
+            raise RuntimeError("401 Unauthorized (bad API key)")
+        return super().act(obs)
+
+
+class Closes(FloorWalker):
+    """Appends a line to ``log`` when the harness calls ``close()``."""
+
+    def __init__(self, log: str = "", **kw) -> None:
+        super().__init__(**kw)
+        self.log = log
+
+    def close(self):
+        with open(self.log, "a") as f:
+            f.write("closed\n")

@@ -236,7 +236,7 @@ def test_connection_refused_then_the_episode_fails(monkeypatch):
     p.reset(EpisodeInfo("ep-1", "scene", INSTRUCTION), seed=0)
     out = p.act(obs(0))
     assert "transport connection" in out.extra["format_error"]
-    assert "ConnectionRefusedError" in out.extra["format_error"]
+    assert "Connection refused" in out.extra["format_error"]
     with pytest.raises(BackendUnavailable, match="2 consecutive backend failures"):
         p.act(obs(1))
 

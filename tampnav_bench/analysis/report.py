@@ -39,9 +39,16 @@ HEATMAP_RUNS = 2
 """Runs drawn side by side in the heatmaps by default (the paper's SFT-vs-RL pair)."""
 
 
+def _redactor():
+    """Scrubs ``$OPENAI_API_KEY`` and URL credentials of this command line (harness.redact)."""
+    from tampnav_bench.harness.redact import Redactor
+
+    return Redactor.for_run({str(i): a for i, a in enumerate(sys.argv)})
+
+
 def invocation() -> str:
     """The command line of this process, as ``tampnav-bench …`` when run through the CLI."""
-    argv = sys.argv
+    argv = _redactor().scrub(sys.argv)
     name = Path(argv[0]).name if argv else ""
     if name in ("tampnav-bench", "main.py", "__main__.py"):
         return "tampnav-bench " + shlex.join(argv[1:])
@@ -368,5 +375,5 @@ def build_report(paths: Sequence[str | Path], out: str | Path, *,
     if rep.skipped:
         rep.add("## Not in this report", "", *(f"- {s}" for s in rep.skipped), "")
     md = rep.out / "report.md"
-    md.write_text("\n".join(rep.lines).rstrip() + "\n")
+    md.write_text(_redactor().text("\n".join(rep.lines).rstrip() + "\n"))
     return md

@@ -159,6 +159,13 @@ def load_run(path: str | Path, label: str = "") -> Run:
     for i, r in enumerate(records):
         if "episode_id" not in r or "metrics" not in r:
             raise RunLoadError(f"{eps_path}: record {i + 1} lacks 'episode_id' or 'metrics'")
+        if "schema_version" in r:  # written under harness.schema: validate, restore NaN/inf
+            from tampnav_bench.harness.schema import SchemaError, read_episode
+
+            try:
+                read_episode(r, f"{eps_path}: record {i + 1}")
+            except SchemaError as e:
+                raise RunLoadError(str(e)) from None
     summary = None
     if (path / "summary.json").is_file():
         try:

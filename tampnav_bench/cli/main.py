@@ -36,7 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     for module in (scenes, check):
         module.add_parser(sub)
-    for name in ("run", "episodes", "depth_noise", "report", "replay", "analyze", "align", "data"):
+    for name in ("run", "episodes", "depth_noise", "report", "replay", "analyze", "align", "data",
+                 "merge"):
         mod = _optional_module(name)
         if mod is not None:
             mod.add_parser(sub)

@@ -10,7 +10,8 @@ Usage::
         --scenes-dir data/scene_datasets
 
 Exit code 0 when the run completed (even if the policy failed some episodes, which are
-recorded with their reason), 2 on harness or input errors.
+recorded with their reason), 1 when every episode failed (bad key, dead server: fix it and
+rerun with ``--retry-failed``), 2 on harness or input errors.
 """
 
 from __future__ import annotations
@@ -43,7 +44,21 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sample", type=int, default=None, metavar="N",
                    help="a seeded random subset of N episodes, spread over the houses")
     p.add_argument("--sample-seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument("--shard", default=None, metavar="K/N",
+                   help="every N-th selected episode from K (combine shards with merge)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="worker processes (local), or CPUs of a new local Ray instance")
+    p.add_argument("--executor", default="local", choices=("local", "inline", "ray"),
+                   help="local processes (default), inline (this process; debugging only), "
+                        "ray (a Ray cluster, see --address)")
+    p.add_argument("--address", default=None,
+                   help="with --executor ray: 'auto' or HOST:PORT of the head node "
+                        "(default: start a local Ray instance)")
+    p.add_argument("--policy-isolation", default="process", choices=("process", "thread"),
+                   help="run the policy in a child process killed on timeout (default) or "
+                        "in the worker's own thread")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="when resuming, run the episodes recorded as failed again")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rig", default="paper", help="camera rig preset (paper, r2r-ce, go2)")
     p.add_argument("--max-decisions", type=int, default=50)
@@ -62,7 +77,7 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--memory", default=None, help="memory mode: at-mem, no-sti, full, uniform")
     p.add_argument("--record", action="store_true",
                    help="write a rerun recording per episode under <out>/recordings/")
-    p.add_argument("--out", type=Path, default=None,
+    p.add_argument("--out", type=_out_path, default=None,
                    help="output folder (default: runs/<benchmark>/<split>/<policy>-s<seed>)")
     p.add_argument("--no-progress", action="store_true")
 
@@ -89,6 +104,12 @@ def source_options(args: argparse.Namespace):
     return SourceOptions(data_path=args.data_path, roles=tuple(args.role or ()),
                          scenes_dir=None if args.scenes_dir is None else Path(args.scenes_dir),
                          languages=tuple(args.language or ()))
+
+
+def _out_path(text: str) -> Path:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder (got an empty string)")
+    return Path(text)
 
 
 def parse_policy_args(items: list[str]) -> dict:
@@ -127,6 +148,9 @@ def config_from_args(args: argparse.Namespace, **overrides):
             Path(args.scenes_dir).resolve()),
         "roles": tuple(getattr(args, "role", None) or ()),
         "languages": tuple(getattr(args, "language", None) or ()),
+        "executor": getattr(args, "executor", "local"), "address": getattr(args, "address", None),
+        "policy_isolation": getattr(args, "policy_isolation", "process"),
+        "shard": getattr(args, "shard", None),
     }
     fields.update(overrides)
     return RunConfig(**fields)
@@ -144,7 +168,22 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = config_from_args(args)
     out = args.out or default_out(cfg)
-    summary = run(cfg, out, progress=not args.no_progress)
+    summary = run(cfg, out, progress=not args.no_progress, retry_failed=args.retry_failed)
     print(format_table([(cfg.policy, summary)]))
     print(f"results: {out}/episodes.jsonl, {out}/summary.json, config: {out}/config.json")
+    return all_failed_exit(summary)
+
+
+def all_failed_exit(summary: dict) -> int:
+    """1 (with a message on stderr) when every episode failed, else 0."""
+    import sys
+
+    n = summary["metrics"].get("n_episodes", 0)
+    failures = summary.get("failures", [])
+    if n and len(failures) >= n:
+        first = failures[0]
+        print(f"tampnav-bench: error: every episode failed ({len(failures)} of {n}); first: "
+              f"episode {first['episode_id']}: {first['error']}\nFix the cause, then rerun the "
+              f"same command with --retry-failed.", file=sys.stderr)
+        return 1
     return 0

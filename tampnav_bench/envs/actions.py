@@ -134,6 +134,8 @@ def _check_pixel(view: int | str, u: float, v: float, rig: CameraRig) -> None:
     except ValueError as e:
         raise InvalidActionError(str(e)) from e
     for name, val, hi in (("u", u, rig.width - 1), ("v", v, rig.height - 1)):
+        if isinstance(val, bool) or not isinstance(val, int | float | np.integer | np.floating):
+            raise InvalidActionError(f"pixel {name}={val!r} is not a number")
         if not math.isfinite(float(val)):
             raise InvalidActionError(f"pixel {name}={val} is not finite")
         if not 0 <= float(val) <= hi:

@@ -53,6 +53,15 @@ class RunConfig:
     """RxR-CE role files (default: guide)."""
     languages: tuple[str, ...] = ()
     """RxR-CE languages kept (default: en-US, en-IN)."""
+    executor: str = "local"
+    """Where episodes run: ``local`` processes, ``inline`` (this process), ``ray``."""
+    address: str | None = None
+    """Ray cluster address (``auto`` or ``HOST:PORT``); None starts a local instance."""
+    shard: str | None = None
+    """``K/N``: run only every N-th selected episode starting at K (merge with ``merge``)."""
+    policy_isolation: str = "process"
+    """``process``: the policy runs in a child process, killed on timeout; ``thread``: in the
+    worker (a policy holding the GIL cannot be stopped)."""
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict of every field."""
@@ -87,9 +96,10 @@ class RunConfig:
     def result_key(self) -> dict[str, Any]:
         """The fields that must match for a resumed run to append to existing results."""
         d = self.to_json()
-        # The data files are matched by content (split_sha256), not by where they lie.
+        # The data files are matched by content (split_sha256), not by where they lie; where
+        # and how episodes execute (executor, isolation, shard) never changes a result.
         for k in ("workers", "limit", "episodes", "record", "sample", "sample_seed", "data_path",
-                  "scenes_dir"):
+                  "scenes_dir", "executor", "address", "policy_isolation", "shard"):
             d.pop(k)
         return d
 

@@ -67,8 +67,14 @@ class EpisodeJob:
 
 
 def call_with_timeout(fn, arg, timeout: float):
-    """Run ``fn(arg)`` in a daemon thread; raise PolicyTimeout after ``timeout`` seconds."""
+    """Run ``fn(arg)`` in a daemon thread; raise PolicyTimeout after ``timeout`` seconds.
+
+    A method of a policy that enforces the timeout itself (``self_timed``: an isolated
+    policy, whose child process is killed) gets a few seconds' grace, so its own error wins.
+    """
     box: dict[str, Any] = {}
+    if getattr(getattr(fn, "__self__", None), "self_timed", False):
+        timeout += 5.0
 
     def target() -> None:
         try:
@@ -142,9 +148,19 @@ class EpisodeRunner:
         return self.run(job)
 
     def close(self) -> None:
-        """Free the environment."""
+        """Free the environment and close the policy (``Policy.close()``, when it has one)."""
         if self.env is not None:
             self.env.close()
+        close = getattr(self.policy, "close", None)
+        if callable(close):
+            close()
+
+    def _replace_policy(self) -> None:
+        """After a timeout: kill the hung policy if it can be killed, then build a new one."""
+        kill = getattr(self.policy, "kill", None)  # an isolated policy's child process
+        if callable(kill):
+            kill()
+        self.policy = self.policy_factory()
 
     def run(self, job: EpisodeJob) -> dict[str, Any]:
         """Run one episode and return its record (never raises for policy failures)."""
@@ -188,7 +204,7 @@ class EpisodeRunner:
                                   cfg.step_timeout)
         except PolicyTimeout as e:
             error, end_reason = f"policy reset: {e}", "policy_timeout"
-            self.policy = self.policy_factory()
+            self._replace_policy()
         except Exception as e:  # noqa: BLE001 - a policy bug fails this episode only
             error = f"policy reset raised {type(e).__name__}: {e}"
             end_reason = "policy_error"
@@ -201,7 +217,7 @@ class EpisodeRunner:
                 out = call_with_timeout(self.policy.act, pobs, cfg.step_timeout)
             except PolicyTimeout as e:
                 error, end_reason = str(e), "policy_timeout"
-                self.policy = self.policy_factory()  # the hung instance is abandoned
+                self._replace_policy()  # the hung instance is killed or abandoned
                 break
             except Exception as e:  # noqa: BLE001
                 tb = traceback.format_exception_only(type(e), e)[-1].strip()

@@ -1,71 +1,245 @@
-"""Where episodes run: a small executor interface with in-process and local-process backends.
+"""Where episodes run: a small executor interface with inline, local-process and Ray backends.
 
 The harness hands an executor a picklable worker factory and a list of jobs and consumes
-results as they finish. A distributed backend (Ray) only has to implement ``Executor``.
-Each worker process builds its own simulators (EGL contexts are per process); processes are
-started with ``spawn`` so no GL or MuJoCo state is inherited through ``fork``.
+``(job, outcome)`` pairs as they finish; an outcome is the worker's result or a
+:class:`JobFailed` saying why there is none (the worker process died, or the worker raised).
+The driver is the only writer of results, so whatever an executor retries, a job yields
+exactly once. Each worker process builds its own simulators (EGL contexts are per process);
+processes are started with ``spawn`` so no GL or MuJoCo state is inherited through ``fork``.
+
+:class:`LocalExecutor` runs jobs on a ``concurrent.futures.ProcessPoolExecutor`` with at most
+one job in flight per worker. A worker that dies (segfault, ``os._exit``, SIGKILL by the OOM
+killer) breaks the pool (``BrokenProcessPool``); the executor finds which job that worker was
+running (each worker notes its current job in a scratch file named by its pid) and the
+signal or exit code, rebuilds the pool, requeues the other in-flight jobs unchanged and
+retries the culprit up to ``max_attempts`` times before yielding it as failed. It never
+waits on a dead worker, so a run always ends.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
-from collections.abc import Callable, Iterable, Iterator
+import os
+import shutil
+import signal
+import tempfile
+from collections import deque
+from collections.abc import Callable, Hashable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 Worker = Callable[[Any], Any]
 WorkerFactory = Callable[[], Worker]
+JobKey = Callable[[Any], Hashable]
 
-_worker: Worker | None = None
+EXECUTORS = ("local", "inline", "ray")
+
+
+@dataclass(frozen=True)
+class JobFailed:
+    """No result for a job: why, and how many times it was started."""
+
+    cause: str
+    attempts: int = 1
+    kind: str = "worker_died"
+    """``worker_died`` (the process running it died) or ``harness_error`` (the worker raised)."""
 
 
 class Executor(Protocol):
-    """Runs ``worker(job)`` for every job; yields results in completion order."""
+    """Runs ``worker(job)`` for every job; yields ``(job, result | JobFailed)`` as each ends."""
 
-    def run(self, factory: WorkerFactory, jobs: Iterable[Any]) -> Iterator[Any]:
-        """Yield one result per job, as each finishes."""
+    def run(self, factory: WorkerFactory, jobs: Iterable[Any],
+            key: JobKey) -> Iterator[tuple[Any, Any]]:
+        """Yield one outcome per job, in completion order."""
+
+
+def safe_call(worker: Worker, job: Any) -> Any:
+    """``worker(job)``, turning any exception into a :class:`JobFailed` (the run goes on)."""
+    try:
+        return worker(job)
+    except SystemExit as e:  # sys.exit() in a policy running in the worker's thread
+        return JobFailed(f"the episode called sys.exit({e.code!r})", kind="harness_error")
+    except Exception as e:  # noqa: BLE001 - a bad episode must not end the run
+        return JobFailed(f"{type(e).__name__}: {e}", kind="harness_error")
 
 
 class InlineExecutor:
-    """Runs jobs one by one in this process (``--workers 1``; easiest to debug)."""
+    """Runs jobs one by one in this process (``--executor inline``; debugging only).
 
-    def run(self, factory: WorkerFactory, jobs: Iterable[Any]) -> Iterator[Any]:
-        """Yield results in job order."""
+    A crashing policy or simulator takes the whole run with it.
+    """
+
+    def run(self, factory: WorkerFactory, jobs: Iterable[Any],
+            key: JobKey) -> Iterator[tuple[Any, Any]]:
+        """Yield outcomes in job order."""
         worker = factory()
         try:
             for job in jobs:
-                yield worker(job)
+                yield job, safe_call(worker, job)
         finally:
             close = getattr(worker, "close", None)
             if close is not None:
                 close()
 
 
-def _init(factory: WorkerFactory) -> None:
+# ---------------------------------------------------------------- local process pool
+
+_worker: Worker | None = None
+_factory: WorkerFactory | None = None
+_scratch: Path | None = None
+
+
+def _init(factory: WorkerFactory, scratch: str) -> None:
+    global _factory, _scratch
+    _factory, _scratch = factory, Path(scratch)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
+
+
+def _call(job_key: str, job: Any) -> Any:
     global _worker
-    _worker = factory()
+    assert _scratch is not None and _factory is not None
+    note = _scratch / str(os.getpid())
+    note.write_text(job_key)
+    try:
+        if _worker is None:
+            try:
+                _worker = _factory()
+            except Exception as e:  # noqa: BLE001
+                return JobFailed(f"worker start failed: {type(e).__name__}: {e}",
+                                 kind="harness_error")
+            # Runs when the pool shuts the worker down: the policy's close() (and the env's).
+            close = getattr(_worker, "close", None)
+            if callable(close):
+                from multiprocessing.util import Finalize
+
+                Finalize(None, close, exitpriority=10)
+        return safe_call(_worker, job)
+    finally:
+        note.unlink(missing_ok=True)
 
 
-def _call(job: Any) -> Any:
-    assert _worker is not None
-    return _worker(job)
+def describe_exit(exitcode: int | None) -> str:
+    """``killed by SIGSEGV`` / ``exit code 3``."""
+    from tampnav_bench.harness.isolation import describe_exit as d
+
+    return d(exitcode)
 
 
-class ProcessExecutor:
-    """Runs jobs on ``workers`` local processes (one simulator cache per process)."""
+class LocalExecutor:
+    """Runs jobs on up to ``workers`` local processes, surviving dead workers (see module)."""
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, max_attempts: int = 2) -> None:
         if workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
+        if max_attempts < 1:
+            raise ValueError(f"max_attempts must be >= 1, got {max_attempts}")
         self.workers = workers
+        self.max_attempts = max_attempts
+        self.pools_started = 0
 
-    def run(self, factory: WorkerFactory, jobs: Iterable[Any]) -> Iterator[Any]:
-        """Yield results in completion order (a job per task, so long episodes don't block)."""
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(self.workers, initializer=_init, initargs=(factory,),
-                      maxtasksperchild=None) as pool:
-            yield from pool.imap_unordered(_call, list(jobs), chunksize=1)
+    def run(self, factory: WorkerFactory, jobs: Iterable[Any],
+            key: JobKey) -> Iterator[tuple[Any, Any]]:
+        """Yield outcomes in completion order; the pool is rebuilt after each worker death."""
+        import multiprocessing as mp
+
+        pending = deque(jobs)
+        n = max(1, min(self.workers, len(pending), os.cpu_count() or 1))
+        deaths: dict[Hashable, int] = {}
+        scratch = Path(tempfile.mkdtemp(prefix="tampnav-pool-"))
+        try:
+            while pending:
+                self.pools_started += 1
+                for f in scratch.iterdir():
+                    f.unlink()
+                pool = ProcessPoolExecutor(n, mp_context=mp.get_context("spawn"),
+                                           initializer=_init, initargs=(factory, str(scratch)))
+                # The pool's own pid → Process map (kept after a break; private but stable
+                # since 3.2): it gives the dead worker's exit code. Without it: "unknown".
+                procs = getattr(pool, "_processes", None)
+                procs = {} if procs is None else procs
+                inflight: dict[Any, Any] = {}
+                broken = False
+                try:
+                    while (pending or inflight) and not broken:
+                        while pending and len(inflight) < n:
+                            job = pending.popleft()
+                            try:
+                                inflight[pool.submit(_call, str(key(job)), job)] = job
+                            except BrokenProcessPool:
+                                pending.appendleft(job)
+                                broken = True
+                                break
+                        if broken:
+                            break
+                        done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                        for fut in done:
+                            try:
+                                out = fut.result()
+                            except BrokenProcessPool:
+                                broken = True
+                                continue
+                            except Exception as e:  # noqa: BLE001 - e.g. an unpicklable result
+                                out = JobFailed(f"{type(e).__name__}: {e}", kind="harness_error")
+                            job = inflight.pop(fut)
+                            if isinstance(out, JobFailed):
+                                out = JobFailed(out.cause, deaths.get(key(job), 0) + 1, out.kind)
+                            yield job, out
+                    if broken:
+                        yield from self._after_break(inflight, procs, scratch, pending, deaths,
+                                                     key)
+                finally:
+                    pool.shutdown(wait=True, cancel_futures=True)
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
+
+    def _after_break(self, inflight, procs, scratch, pending, deaths,
+                     key) -> Iterator[tuple[Any, Any]]:
+        """Blame the job(s) of the dead worker(s); requeue or fail them; requeue the rest."""
+        for fut, job in list(inflight.items()):
+            if fut.done() and not fut.cancelled() and fut.exception() is None:
+                del inflight[fut]  # finished before the break: keep its result
+                yield job, fut.result()
+        for p in list(procs.values()):
+            p.join(5)
+        by_key = {str(key(j)): j for j in inflight.values()}
+        running = {}
+        for p in list(procs.values()):
+            note = scratch / str(p.pid)
+            if note.exists():
+                running[note.read_text()] = p.exitcode
+        sigterm = -int(signal.SIGTERM)
+        # The pool SIGTERMs the survivors when it breaks: the culprit exited otherwise.
+        culprits = {k: c for k, c in running.items() if c != sigterm and k in by_key}
+        if not culprits:
+            culprits = {k: running.get(k) for k in by_key}
+        for k, job in by_key.items():
+            if k not in culprits:
+                pending.appendleft(job)
+                continue
+            deaths[key(job)] = deaths.get(key(job), 0) + 1
+            if deaths[key(job)] >= self.max_attempts:
+                code = culprits[k]
+                why = describe_exit(code) if code is not None else "exit status unknown"
+                yield job, JobFailed(f"worker process died while running this episode "
+                                     f"({why}; tried {deaths[key(job)]} times)",
+                                     deaths[key(job)])
+            else:
+                pending.appendleft(job)
 
 
-def make_executor(workers: int) -> Executor:
-    """Inline for one worker, local processes otherwise."""
-    return InlineExecutor() if workers <= 1 else ProcessExecutor(workers)
+def make_executor(kind: str = "local", workers: int = 1, address: str | None = None,
+                  max_attempts: int = 2) -> Executor:
+    """The executor named by ``--executor`` (``local``, ``inline`` or ``ray``)."""
+    if kind == "inline":
+        return InlineExecutor()
+    if kind == "local":
+        return LocalExecutor(workers, max_attempts=max_attempts)
+    if kind == "ray":
+        from tampnav_bench.harness.ray_executor import RayExecutor
+
+        return RayExecutor(address=address, workers=workers, max_attempts=max_attempts)
+    from tampnav_bench.errors import RegistryError
+
+    raise RegistryError(f"unknown executor {kind!r} (known: {', '.join(EXECUTORS)})")

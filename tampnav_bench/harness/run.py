@@ -1,9 +1,13 @@
 """``run``: score a policy on a benchmark split, incrementally, resumably, in parallel.
 
-Flow: resolve the split's episodes → build any missing houses (in this process, with
-progress, before workers start) → write ``config.json`` (or check it when resuming) → skip
-episodes already in ``episodes.jsonl`` → run the rest on the executor, appending each record
-as it finishes → aggregate all records into ``summary.json``.
+Flow: validate every option (nothing is written before) → resolve the split's episodes →
+lock the output folder → write ``config.json`` (or check it when resuming) → skip episodes
+already in ``episodes.jsonl`` (``retry_failed`` reruns the failed ones) → build any missing
+houses (in this process, before workers start) → run the rest on the executor, appending
+each record as it finishes (schema-checked, secrets scrubbed, one record per id) →
+aggregate all records into ``summary.json``. An episode whose worker died, or that cannot be
+scored (start or goal off the map), is recorded as failed with the reason and no metrics
+(success, OS, SPL, SDTW count 0 for it; see ``metrics.aggregate``).
 """
 
 from __future__ import annotations
@@ -11,15 +15,18 @@ from __future__ import annotations
 import shlex
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from tampnav_bench.errors import EpisodeError
 from tampnav_bench.harness.config import RunConfig, environment_versions
 from tampnav_bench.harness.episode import EpisodeJob, EpisodeRunner
-from tampnav_bench.harness.executor import make_executor
-from tampnav_bench.harness.results import RunDir
+from tampnav_bench.harness.executor import JobFailed, make_executor
+from tampnav_bench.harness.lock import RunLock
+from tampnav_bench.harness.redact import Redactor, public_kwargs
+from tampnav_bench.harness.results import RunDir, check_out_folder
+from tampnav_bench.harness.schema import config_sha, episode_for_write, restore_non_finite
 
 
 @dataclass(frozen=True)
@@ -29,8 +36,8 @@ class WorkerFactory:
     cfg: RunConfig
     out: str
 
-    def __call__(self) -> EpisodeRunner:
-        """A fresh runner (one per process)."""
+    def __call__(self) -> EpisodeWorker:
+        """A fresh worker (one per process)."""
         import os
 
         os.environ.setdefault("MUJOCO_GL", "egl")
@@ -43,7 +50,78 @@ class WorkerFactory:
             from tampnav_bench.analysis.recording import EpisodeRecorder
 
             observer = EpisodeRecorder(Path(self.out) / "recordings")
-        return EpisodeRunner(self.cfg, lambda: cls(**kwargs), observer=observer)
+        if self.cfg.policy_isolation == "process":
+            from tampnav_bench.harness.isolation import IsolatedPolicy
+
+            spec, timeout = self.cfg.policy, self.cfg.step_timeout
+
+            def factory():
+                return IsolatedPolicy(spec, kwargs, timeout)
+        else:
+            def factory():
+                return cls(**kwargs)
+        return EpisodeWorker(EpisodeRunner(self.cfg, factory, observer=observer))
+
+
+class EpisodeWorker:
+    """Checks that an episode can be scored, then runs it (executor entry point)."""
+
+    def __init__(self, runner: EpisodeRunner) -> None:
+        self.runner = runner
+        self._navmaps: dict[str, Any] = {}
+
+    def __call__(self, job: EpisodeJob) -> dict[str, Any] | JobFailed:
+        """The episode's record, or JobFailed naming what is wrong with the episode."""
+        problem = self.check(job)
+        if problem is not None:
+            return JobFailed(problem, kind="invalid_episode")
+        return self.runner(job)
+
+    def check(self, job: EpisodeJob) -> str | None:
+        """Why ``job`` cannot be scored (start/goal off the map, unreachable), or None."""
+        import math
+
+        import numpy as np
+
+        from tampnav_bench.scenes.scene import get_scene
+
+        ep = job.episode
+        if not ep.has_goal:
+            return None  # a test-split episode: nothing to score
+        goal = ep.goal_xyz_mj
+        if ep.scene_id not in self._navmaps:
+            self._navmaps[ep.scene_id] = get_scene(ep.scene_id).navmap()
+        nav = self._navmaps[ep.scene_id]
+        start = np.asarray(ep.start_xyz_mj, dtype=float)[:2]
+        goal = np.asarray(goal, dtype=float)[:2]
+        if math.isfinite(nav.geodesic(start, goal)):
+            return None
+        where = f"episode {ep.episode_id} in {ep.scene_id}"
+        for name, p in (("start", start), ("goal", goal)):
+            if not nav.is_navigable(p) and nav._snap_near(p) is None:
+                return (f"{where}: {name} ({p[0]:.2f}, {p[1]:.2f}) is off the navigable map "
+                        f"(inside a wall or outside the house); it cannot be scored, fix the "
+                        f"episode file")
+        return f"{where}: the goal cannot be reached from the start (no path on the navmap)"
+
+    def close(self) -> None:
+        """Free the environment and the policy."""
+        self.runner.close()
+
+
+def failed_record(job: EpisodeJob, failure: JobFailed) -> dict[str, Any]:
+    """The record of an episode that produced none: who failed, why, and no metrics."""
+    ep = job.episode
+    start = [float(c) for c in ep.start_xyz_mj]
+    goal = ep.goal_xyz_mj if ep.has_goal else None
+    return {
+        "episode_id": ep.episode_id, "scene_id": ep.scene_id, "split": job.split,
+        "instruction": ep.instruction.instruction_text, "metrics": {}, "d0": None,
+        "goal": None if goal is None else [float(c) for c in goal], "start": start,
+        "stop_called": False, "end_reason": failure.kind, "error": failure.cause,
+        "trajectory": [start], "reference": [], "decisions": [], "wall_time": None,
+        "attempts": failure.attempts, **({} if ep.has_goal else {"scored": False}),
+    }
 
 
 def select_jobs(cfg: RunConfig, log=None) -> tuple[list[EpisodeJob], dict[str, Any]]:
@@ -74,6 +152,9 @@ def select_jobs(cfg: RunConfig, log=None) -> tuple[list[EpisodeJob], dict[str, A
         episodes = [episodes[i] for i in pick]
     if cfg.limit is not None:
         episodes = episodes[: cfg.limit]
+    if cfg.shard:
+        k, n = parse_shard(cfg.shard)
+        episodes = episodes[k::n]
     episodes = source.localize(episodes, log)
     jobs = [
         EpisodeJob(episode=e, split=cfg.split,
@@ -82,6 +163,19 @@ def select_jobs(cfg: RunConfig, log=None) -> tuple[list[EpisodeJob], dict[str, A
         for e in episodes
     ]
     return jobs, {"benchmark": source.describe(data)}
+
+
+def parse_shard(text: str) -> tuple[int, int]:
+    """``"K/N"`` → (K, N) with 0 <= K < N."""
+    from tampnav_bench.harness.validate import ConfigError
+
+    try:
+        k, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise ConfigError(f"--shard {text!r}: expected K/N, e.g. 0/4") from None
+    if not 0 <= k < n:
+        raise ConfigError(f"--shard {text!r}: need 0 <= K < N")
+    return k, n
 
 
 def ensure_scenes(scene_ids: list[str], progress: bool = True) -> None:
@@ -100,55 +194,86 @@ def ensure_scenes(scene_ids: list[str], progress: bool = True) -> None:
         get_scene(sid)
 
 
-def run(cfg: RunConfig, out: Path, *, progress: bool = True) -> dict[str, Any]:
-    """Run (or resume) ``cfg`` into ``out``; returns the summary."""
-    from tqdm import tqdm
+def run(cfg: RunConfig, out: Path, *, progress: bool = True,
+        retry_failed: bool = False) -> dict[str, Any]:
+    """Run (or resume) ``cfg`` into ``out``; returns the summary.
 
-    from tampnav_bench.harness.summary import summarize
+    ``retry_failed``: episodes recorded as failed run again (their old records move to
+    ``episodes.retried.jsonl``).
+    """
+    from tampnav_bench.harness.validate import validate_config
     from tampnav_bench.policies.registry import policy_class
 
     cls = policy_class(cfg.policy)
+    validate_config(cfg, cls)
     jobs, desc = select_jobs(cfg, log=(lambda m: print(m, file=sys.stderr)) if progress
                              else None)
     for note in desc["benchmark"].get("notes", ()):
         print(f"note: {note}", file=sys.stderr)
-    rundir = RunDir(out)
-    resolved = {
+    out = Path(out)
+    check_out_folder(out)
+    redactor = Redactor.for_run(cfg.policy_kwargs)
+    public = replace(cfg, policy_kwargs=public_kwargs(cfg.policy_kwargs))
+    resolved = redactor.scrub({
         **desc,
         "versions": environment_versions(),
         "policy": {"name": cfg.policy, "class": f"{cls.__module__}:{cls.__qualname__}",
                    "requires": sorted(cls.requires),
                    "version": getattr(cls, "version", None),
-                   "config": _policy_config(cls, cfg.policy_kwargs)},
+                   "config": _policy_config(cls, public.policy_kwargs)},
         "command": shlex.join(["tampnav-bench", *sys.argv[1:]]),
-    }
-    rundir.prepare(cfg, resolved)
-    done = rundir.finished()
+    })
+    sha = config_sha(public.result_key(), desc["benchmark"].get("split_sha256"))
+    with RunLock(out):
+        rundir = RunDir(out)
+        rundir.prepare(public, resolved, sha)
+        done = rundir.finished()
+        if retry_failed:
+            done = rundir.drop_failed(done)
+        return _run_locked(cfg, public, out, rundir, jobs, desc, done, sha, redactor, progress)
+
+
+def _run_locked(cfg, public, out, rundir, jobs, desc, done, sha, redactor,
+                progress) -> dict[str, Any]:
+    from tqdm import tqdm
+
+    from tampnav_bench.harness.summary import summarize
+
     wanted = {j.episode.episode_id for j in jobs}
     todo = [j for j in jobs if j.episode.episode_id not in done]
     todo.sort(key=lambda j: (j.episode.scene_id, j.episode.episode_id))
     ensure_scenes([j.episode.scene_id for j in todo], progress)
     records = [r for k, r in done.items() if k in wanted]
+    written = set(done)
     n_success = sum(bool(r["metrics"].get("success")) for r in records)
     bar = tqdm(total=len(jobs), initial=len(records), desc=f"{cfg.policy} {cfg.split}",
                unit="ep", disable=not progress, dynamic_ncols=True)
     t0 = time.perf_counter()
+    executor = make_executor(cfg.executor, cfg.workers, cfg.address)
     try:
-        for rec in make_executor(cfg.workers).run(WorkerFactory(cfg, str(out)), todo):
+        for job, outcome in executor.run(WorkerFactory(cfg, str(out)), todo,
+                                         key=lambda j: j.episode.episode_id):
+            if job.episode.episode_id in written:
+                continue  # a retried task's second answer: the first one stands
+            if isinstance(outcome, JobFailed):
+                outcome = failed_record(job, outcome)
+            rec = redactor.scrub(episode_for_write(outcome, sha))
             rundir.append(rec)
-            records.append(rec)
+            written.add(rec["episode_id"])
+            records.append(restore_non_finite(rec))
             n_success += bool(rec["metrics"].get("success"))
             bar.update(1)
             bar.set_postfix(SR=f"{n_success / len(records):.3f}",
                             failed=sum(r["error"] is not None for r in records))
     finally:
         bar.close()
-    summary = summarize(records, cfg)
+    summary = summarize(records, public)
     summary["wall_time_this_invocation"] = round(time.perf_counter() - t0, 2)
     summary["episodes_expected"] = len(jobs)
     unscored = [j.episode for j in jobs if not j.episode.has_goal]
     if unscored:
         summary["predictions"] = str(_write_predictions(out, desc, records, unscored))
+    summary = redactor.scrub(summary)
     rundir.write_summary(summary)
     return summary
 

@@ -28,14 +28,23 @@ TABLE_COLUMNS = (
 
 
 def metric_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Flat rows (metrics + id + error) for :func:`tampnav_bench.metrics.aggregate`."""
-    return [{**r["metrics"], "episode_id": r["episode_id"], "error": r.get("error")}
-            for r in records]
+    """Flat rows (metrics + id + error) for :func:`tampnav_bench.metrics.aggregate`.
+
+    A metric stored as null (a NaN made JSON-safe, see ``harness.schema``) is NaN again here.
+    """
+    return [{**{k: math.nan if v is None else v for k, v in r["metrics"].items()},
+             "episode_id": r["episode_id"], "error": r.get("error")} for r in records]
 
 
 def summarize(records: list[dict[str, Any]], cfg: RunConfig | None = None) -> dict[str, Any]:
-    """Aggregate metrics, end reasons and failures of a run (no episode dropped)."""
+    """Aggregate metrics, end reasons and failures of a run (no episode dropped).
+
+    Records are aggregated in episode-id order, not completion order, so the floating-point
+    sums (and so the summary) are the same bytes whichever executor finished them first.
+    """
     from tampnav_bench.metrics import aggregate, versions
+
+    records = sorted(records, key=lambda r: _id_order(str(r["episode_id"])))
 
     out: dict[str, Any] = {"metrics": aggregate(metric_rows(records)) if records else {}}
     out["end_reasons"] = dict(sorted(Counter(r["end_reason"] for r in records).items()))
@@ -45,6 +54,10 @@ def summarize(records: list[dict[str, Any]], cfg: RunConfig | None = None) -> di
     if cfg is not None:
         out["config"] = cfg.to_json()
     return out
+
+
+def _id_order(eid: str) -> tuple[int, int | str]:
+    return (0, int(eid)) if eid.isdigit() else (1, eid)
 
 
 def _cell(metrics: dict[str, Any], key: str, scale: float, fmt: str) -> str:

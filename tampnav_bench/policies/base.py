@@ -99,6 +99,10 @@ class Policy(Protocol):
     def act(self, obs: PolicyObservation) -> PolicyOutput:
         """Choose the next action."""
 
+    # Optional: ``close(self) -> None`` releases what the policy holds (connections, model
+    # memory). The harness calls it once when a worker ends (not part of the Protocol, so
+    # policies without it still satisfy ``isinstance(p, Policy)``).
+
 
 @runtime_checkable
 class SnapshotPolicy(Policy, Protocol):

@@ -7,29 +7,36 @@ reply's ``info`` or of an error message (server texts are redacted).
 
 Each request posts ``/chat/completions`` with the system prompt and one user message whose
 images (current views and memory frames) are base64 PNG data URLs in ``image_url`` parts.
-Transport: standard library only (``http.client``; environment proxies are not used), a
-fresh connection per attempt, ``timeout`` seconds per attempt (default 5 s, the paper's
-real-world limit: connect and every read are bounded by it, and an attempt past its deadline
-is abandoned), and up to ``retries`` further attempts with
-exponential backoff (``backoff``·2ᵏ s) on timeouts, connection errors, 408/409/429 and 5xx —
-like the official client; other 4xx fail at once.
+Transport: ``httpx`` with a pooled keep-alive connection per instance (environment proxies
+are not used). ``timeout`` seconds (default 5 s, the paper's real-world limit) bound each
+attempt *in total*: connect, send and every read are bounded by it and a watchdog closes the
+stream at the deadline, so a server that trickles bytes cannot stretch an attempt. Up to
+``retries`` further attempts follow timeouts, connection errors, 408/409/429 and 5xx (other
+4xx fail at once), after ``backoff``·2ᵏ s with up to +50 % jitter (seeded per episode), or
+after the server's ``Retry-After`` (seconds or an HTTP date; capped at ``max_retry_after``).
+Credentials in ``base_url`` (``user:pass@`` or a ``?key=`` query) are sent but never
+recorded: the recorded ``base_url`` has neither, and they are redacted like the key from
+every server text (error bodies are redacted *before* being cut to 300 characters, so a key
+is never cut in half), the reply's reasoning text and its ``finish_reason``.
 
-Concurrency: an instance holds no connection between requests and shares nothing with other
-instances (only a per-episode PNG cache of memory frames), so the harness's worker
-processes (``--workers N``), each building its own policy, never contend; one instance is
-meant for one episode loop at a time.
+Concurrency: an instance shares nothing with other instances (its own connection pool and a
+per-episode PNG cache of memory frames), so the harness's worker processes (``--workers
+N``), each building its own policy, never contend; one instance is meant for one episode
+loop at a time.
 """
 
 from __future__ import annotations
 
 import base64
-import http.client
+import email.utils
 import io
 import json
 import os
+import random
+import threading
 import time
 from typing import Any, ClassVar
-from urllib.parse import urlsplit, urlunsplit
+from urllib.parse import parse_qsl, urlsplit, urlunsplit
 
 import numpy as np
 
@@ -84,6 +91,7 @@ class OpenAIBackend:
         temperature: float = 0.0,
         response_format: str = "none",
         send_seed: bool = True,
+        max_retry_after: float = 30.0,
     ) -> None:
         if not model:
             raise ValueError("backend 'openai' needs a model name (--model NAME)")
@@ -98,9 +106,15 @@ class OpenAIBackend:
                              f"{public_url(url)!r}")
         self.model = model
         self.base_url = public_url(url)
-        self._scheme, self._host, self._port = parts.scheme, parts.hostname, parts.port
-        self._path = parts.path.rstrip("/") + "/chat/completions"
+        self.__url = urlunsplit((parts.scheme, parts.netloc, parts.path.rstrip("/")
+                                 + "/chat/completions", parts.query, ""))
         self.__key = api_key if api_key is not None else os.environ.get("OPENAI_API_KEY")
+        secrets = [self.__key or "", parts.username or "", parts.password or ""]
+        secrets += [v for _, v in parse_qsl(parts.query)]
+        self.__secrets = sorted({x for x in secrets if len(x) >= 4}, key=len, reverse=True)
+        self.max_retry_after = float(max_retry_after)
+        self._client: Any = None
+        self._rng = random.Random(0)
         self.timeout = float(timeout)
         self.retries = int(retries)
         self.backoff = float(backoff)
@@ -122,13 +136,15 @@ class OpenAIBackend:
                 "api_key_set": bool(self.__key), "timeout": self.timeout,
                 "retries": self.retries, "backoff": self.backoff,
                 "max_tokens": self.max_tokens, "temperature": self.temperature,
-                "response_format": self.response_format, "send_seed": self.send_seed}
+                "response_format": self.response_format, "send_seed": self.send_seed,
+                "max_retry_after": self.max_retry_after, "transport": "httpx"}
 
     def reset(self, episode: EpisodeInfo, seed: int) -> None:
         """New episode: new seed, empty image cache."""
         self._seed = int(seed)
         self._stream = 0
         self._png = {}
+        self._rng = random.Random(self._seed)
 
     def get_state(self) -> dict[str, Any]:
         """Snapshot (episode seed, sample stream, image cache)."""
@@ -143,8 +159,11 @@ class OpenAIBackend:
         self._stream = int(stream)
 
     def close(self) -> None:
-        """Nothing is held open between requests."""
+        """Close the connection pool."""
         self._png = {}
+        if self._client is not None:
+            self._client.close()
+            self._client = None
 
     # ------------------------------------------------------------------ payload
 
@@ -189,61 +208,121 @@ class OpenAIBackend:
     # ---------------------------------------------------------------- transport
 
     def _redact(self, text: str) -> str:
-        key = self.__key
-        return text.replace(key, "***") if key and len(key) >= 4 else text
+        for secret in self.__secrets:
+            text = text.replace(secret, "***")
+        return text
 
-    def _post(self, body: bytes) -> tuple[int, bytes]:
+    def _redact_any(self, value: Any) -> Any:
+        if isinstance(value, str):
+            return self._redact(value)
+        if isinstance(value, dict):
+            return {k: self._redact_any(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [self._redact_any(v) for v in value]
+        return value
+
+    def _http(self):
+        if self._client is None:
+            import httpx
+
+            self._client = httpx.Client(
+                timeout=httpx.Timeout(self.timeout), trust_env=False,
+                limits=httpx.Limits(max_connections=2, max_keepalive_connections=1))
+        return self._client
+
+    def _post(self, body: bytes) -> tuple[int, bytes, dict[str, str]]:
+        """One attempt: (status, body, headers); TimeoutError past the total deadline."""
+        import httpx
+
         deadline = time.monotonic() + self.timeout
-        cls = http.client.HTTPSConnection if self._scheme == "https" else \
-            http.client.HTTPConnection
-        conn = cls(self._host, self._port, timeout=self.timeout)
         headers = {"Content-Type": "application/json", "Accept": "application/json"}
         if self.__key:
             headers["Authorization"] = f"Bearer {self.__key}"
+        client = self._http()
+        expired = threading.Event()
+        holder: dict[str, Any] = {}
+
+        def watchdog() -> None:  # closes a stream a trickling server keeps alive
+            expired.set()
+            resp = holder.get("resp")
+            if resp is not None:
+                resp.close()
+
+        timer = threading.Timer(self.timeout, watchdog)
+        timer.daemon = True
+        timer.start()
         try:
-            conn.request("POST", self._path, body=body, headers=headers)
-            resp = conn.getresponse()
-            chunks: list[bytes] = []
-            size = 0
-            while True:
+            req = client.build_request("POST", self.__url, content=body, headers=headers)
+            resp = client.send(req, stream=True)
+            holder["resp"] = resp
+            try:
+                chunks: list[bytes] = []
+                size = 0
+                for data in resp.iter_raw():
+                    if time.monotonic() > deadline:
+                        raise TimeoutError
+                    size += len(data)
+                    if size > MAX_RESPONSE_BYTES:
+                        raise httpx.DecodingError(f"response larger than "
+                                                  f"{MAX_RESPONSE_BYTES} bytes")
+                    chunks.append(data)
                 if time.monotonic() > deadline:
                     raise TimeoutError
-                data = resp.read(65536)
-                if not data:
-                    break
-                size += len(data)
-                if size > MAX_RESPONSE_BYTES:
-                    raise http.client.HTTPException(f"response larger than "
-                                                    f"{MAX_RESPONSE_BYTES} bytes")
-                chunks.append(data)
-            if time.monotonic() > deadline:
-                raise TimeoutError
-            return resp.status, b"".join(chunks)
+                return resp.status_code, b"".join(chunks), dict(resp.headers)
+            finally:
+                resp.close()
+        except httpx.TimeoutException:
+            raise TimeoutError from None
+        except (httpx.HTTPError, OSError, RuntimeError):
+            if expired.is_set():
+                raise TimeoutError from None
+            raise
         finally:
-            conn.close()
+            timer.cancel()
+
+    def _retry_after(self, headers: dict[str, str]) -> float | None:
+        value = headers.get("retry-after") or headers.get("Retry-After")
+        if not value:
+            return None
+        try:
+            seconds = float(value)
+        except ValueError:
+            try:
+                when = email.utils.parsedate_to_datetime(value)
+            except (TypeError, ValueError):
+                return None
+            seconds = when.timestamp() - time.time()
+        return min(max(seconds, 0.0), self.max_retry_after)
 
     def decide(self, request: DecisionRequest) -> BackendReply:
-        """POST the request with timeout and retries; BackendError when nothing usable."""
+        """POST the request with deadline and retries; BackendError when nothing usable."""
+        import httpx
+
         body = json.dumps(self.payload(request)).encode("utf-8")
         t0 = time.perf_counter()
         kind, why = "connection", "no attempt made"
         attempt = 0
+        wait: float | None = None
         for attempt in range(1, self.retries + 2):
             if attempt > 1:
-                time.sleep(self.backoff * 2 ** (attempt - 2))
+                base = self.backoff * 2 ** (attempt - 2)
+                time.sleep(wait if wait is not None else base * (1 + 0.5 * self._rng.random()))
+            wait = None
             try:
-                status, data = self._post(body)
+                status, data, headers = self._post(body)
             except TimeoutError:
-                kind, why = "timeout", f"no answer within {self.timeout:g} s"
+                kind, why = "timeout", f"no complete answer within {self.timeout:g} s"
                 continue
-            except (OSError, http.client.HTTPException) as e:
-                kind, why = "connection", self._redact(f"{type(e).__name__}: {e}")
+            except (OSError, httpx.HTTPError) as e:
+                kind, why = "connection", self._redact(f"{type(e).__name__}: {e}")[:300]
                 continue
             if status == 200:
                 return self._reply(data, attempt, time.perf_counter() - t0)
-            text = self._redact(data[:300].decode("utf-8", "replace")).strip()
+            # Redact the whole text first, then cut: a cut never leaves half a key behind.
+            text = self._redact(data.decode("utf-8", "replace")).strip()[:300]
             kind, why = "http", f"HTTP {status}: {text}"
             if status in RETRY_STATUS or status >= 500:
+                wait = self._retry_after(headers) if status in (429, 503) else None
                 continue
             raise BackendError(why, kind=kind, attempts=attempt,
                                latency_s=time.perf_counter() - t0)
@@ -267,10 +346,11 @@ class OpenAIBackend:
         if content is not None and not isinstance(content, str):
             raise bad(f"content is {type(content).__name__}")
         reasoning = msg.get("reasoning_content") or msg.get("reasoning")
-        info: dict[str, Any] = {"finish_reason": choice.get("finish_reason")}
+        info: dict[str, Any] = {"finish_reason": self._redact_any(choice.get("finish_reason"))}
         if isinstance(obj.get("usage"), dict):
             info["usage"] = {k: v for k, v in obj["usage"].items() if isinstance(v, int)}
         return BackendReply(raw_text=self._redact(content or ""), latency_s=latency,
                             attempts=attempts,
-                            reasoning_text=reasoning if isinstance(reasoning, str) else None,
+                            reasoning_text=(self._redact(reasoning) if isinstance(reasoning, str)
+                                            else None),
                             info=info)
