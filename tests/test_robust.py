@@ -277,6 +277,7 @@ def test_bad_output_folders(bench, tmp_path, capsys):
 
 # ---------------------------------------------------------------- merge of shard folders
 
+@pytest.mark.slow
 def test_merge_dedupes_shards_and_reports_coverage(bench, tmp_path, capsys):
     base = ["run", "--benchmark", str(bench), "--split", "val_unseen", "--policy",
             "_policies:FloorWalker", "--seed", "7", "--no-progress"]
