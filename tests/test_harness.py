@@ -165,8 +165,11 @@ def test_resume_after_sigkill(bench_dir, tmp_path):
         if proc.poll() is not None:
             pytest.fail(f"run ended early: {proc.stderr.read().decode()[-2000:]}")
         time.sleep(0.05)
+    children = _descendants(proc.pid)
+    assert children  # the pool worker(s) and their policy processes
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
+    _assert_all_exit(children)  # no orphan outlives a SIGKILLed driver
     partial = _records(out)
     assert 2 <= len(partial) < 8
     # Simulate a kill in the middle of writing a record.
@@ -179,6 +182,19 @@ def test_resume_after_sigkill(bench_dir, tmp_path):
     assert sorted(ids) == sorted(set(ids)) and len(ids) == 8
     run(_cfg(bench_dir, policy_kwargs={"sleep": 0.3}), tmp_path / "clean", progress=False)
     assert _records(out) == _records(tmp_path / "clean")
+
+
+def _descendants(pid):
+    import psutil
+
+    return psutil.Process(pid).children(recursive=True)
+
+
+def _assert_all_exit(procs, timeout=30):
+    import psutil
+
+    gone, alive = psutil.wait_procs(procs, timeout=timeout)
+    assert not alive, f"orphaned processes: {[p.pid for p in alive]}"
 
 
 def test_resume_refuses_a_different_config(bench_dir, tmp_path):

@@ -92,9 +92,12 @@ _scratch: Path | None = None
 
 
 def _init(factory: WorkerFactory, scratch: str) -> None:
+    from tampnav_bench.harness.isolation import exit_with_parent
+
     global _factory, _scratch
     _factory, _scratch = factory, Path(scratch)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
+    exit_with_parent()  # a driver killed by SIGKILL leaves no orphaned worker behind
 
 
 def _call(job_key: str, job: Any) -> Any:

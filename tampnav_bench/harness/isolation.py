@@ -43,9 +43,32 @@ def describe_exit(exitcode: int | None) -> str:
     return f"exit code {exitcode}"
 
 
+def exit_with_parent() -> None:
+    """In a spawned child: ``os._exit`` as soon as the parent process dies.
+
+    A driver killed by SIGKILL gets no chance to stop its workers; without this, a pool
+    worker (blocked on its task queue) or a policy child (busy in ``act``) lives on forever.
+    """
+    import os
+    import threading
+    from multiprocessing import parent_process
+    from multiprocessing.connection import wait
+
+    parent = parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        wait([parent.sentinel])
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
+
+
 def _child(conn: Connection, spec: str, kwargs: dict[str, Any]) -> None:
     import os
 
+    exit_with_parent()
     os.environ.setdefault("MUJOCO_GL", "egl")
     from tampnav_bench.policies.registry import policy_class, policy_requires
 
