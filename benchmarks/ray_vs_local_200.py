@@ -92,6 +92,7 @@ def main() -> None:
     ap.add_argument("--kill-after", type=int, default=60)
     ap.add_argument("--out", type=Path, default=Path("/tmp/ray-vs-local"))
     a = ap.parse_args()
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(1))  # so the head is stopped below
     base = {"policy": "oracle", "benchmark": "r2r-proc-v1", "split": "val_unseen",
             "sample": a.n, "seed": 0, "workers": 2}
     port = free_port()
