@@ -51,6 +51,7 @@ from tampnav_bench.episodes.instructions import (
     tokenize,
     vocabulary,
 )
+from tampnav_bench.episodes.instructions_v2 import render_v2
 from tampnav_bench.episodes.io import write_episodes, write_ground_truth
 from tampnav_bench.episodes.schema import Episode, GroundTruth, Instruction
 from tampnav_bench.episodes.stats import LONG_BIN_EDGES, long_bin
@@ -257,6 +258,8 @@ class HouseJob:
     scene_id: str
     n: int
     seen: bool
+    #: Instruction grammar (``instr-gen-v1`` or ``instr-gen-v2``).
+    instructions: str = INSTRUCTION_GENERATOR
 
 
 def _rng(job: HouseJob) -> np.random.Generator:
@@ -516,7 +519,10 @@ class _House:
             if (len(doors) != len(set(doors)) or self_overlap(locs) > 0
                     or any(abs(t.angle) > MAX_WAYPOINT_TURN for t in turns)):
                 return None
-        text, mentions = render(facts, self.view, style, self.rng)
+        if self.job.instructions == INSTRUCTION_GENERATOR:
+            text, mentions = render(facts, self.view, style, self.rng)
+        else:
+            text, mentions = render_v2(facts, self.view, locs, yaw, style, self.rng)
         return {
             "start": path[0], "yaw": yaw, "goal": path[-1], "path": path, "locations": locs,
             "geodesic": round(geo, DECIMALS), "path_length": round(length, DECIMALS),

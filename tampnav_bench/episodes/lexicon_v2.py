@@ -1,0 +1,260 @@
+"""The lexicon of ``instr-gen-v2``: words for objects, colours, rooms, materials and motions.
+
+Plain data, kept apart from the grammar (:mod:`.instructions_v2`) so that it can be read and
+extended on its own. Every entry is a phrase a person would use for the thing it names;
+nothing here is made up to pad the vocabulary. Rules the grammar and its verifier rely on:
+
+* object nouns (:data:`NOUNS`) of two categories never coincide, so a named noun points to
+  one category (hypernyms such as "table" or "seat" are left out on purpose);
+* colour names (:data:`COLOUR_NAMES`) of two palette colours never coincide;
+* floor and wall phrases (:data:`FLOOR_PHRASES`, :data:`WALL_PHRASES`) describe what the
+  material's texture and colour show; a phrase shared by several materials ("wooden floor")
+  is allowed, the grammar checks that it still singles out one room.
+"""
+
+from __future__ import annotations
+
+#: Nouns per object category (the first is the plain one). Categories not listed use their
+#: name with spaces.
+NOUNS: dict[str, tuple[str, ...]] = {
+    "armchair": ("armchair", "easy chair", "lounge chair", "upholstered chair"),
+    "bathtub": ("bathtub", "bath tub", "tub"),
+    "bed": ("bed",),
+    "bookshelf": ("bookshelf", "bookcase", "book shelf", "shelf of books"),
+    "chair": ("chair", "dining chair", "side chair"),
+    "coat_rack": ("coat rack", "coat stand", "hat stand", "coat hanger stand"),
+    "coffee_table": ("coffee table", "low table", "cocktail table"),
+    "desk": ("desk", "writing desk", "work desk"),
+    "dining_table": ("dining table", "dinner table", "kitchen table"),
+    "dresser": ("dresser", "chest of drawers", "bureau", "chest"),
+    "fridge": ("fridge", "refrigerator", "icebox"),
+    "kitchen_counter": ("kitchen counter", "counter", "countertop", "worktop"),
+    "lamp": ("lamp", "floor lamp", "standing lamp", "lampstand"),
+    "nightstand": ("nightstand", "bedside table", "night table", "bedside cabinet"),
+    "office_chair": ("office chair", "desk chair", "swivel chair", "computer chair"),
+    "plant": ("potted plant", "houseplant", "plant", "pot plant"),
+    "rug": ("rug", "carpet runner", "mat", "area rug"),
+    "shoe_rack": ("shoe rack", "shoe shelf", "shoe stand"),
+    "shower": ("shower", "shower stall", "shower cubicle"),
+    "sink": ("sink", "washbasin", "basin", "vanity"),
+    "sofa": ("sofa", "couch", "settee"),
+    "stove": ("stove", "cooker", "range", "cooktop"),
+    "toilet": ("toilet", "commode", "loo", "lavatory"),
+    "tv": ("TV", "television", "TV screen", "flat screen"),
+    "tv_stand": ("TV stand", "media console", "entertainment unit"),
+    "wardrobe": ("wardrobe", "closet cabinet", "armoire", "clothes cupboard"),
+    "washing_machine": ("washing machine", "washer", "clothes washer"),
+    "dryer": ("dryer", "tumble dryer", "clothes dryer"),
+    "shelf": ("shelf", "shelving unit", "rack of shelves", "storage shelf"),
+    "cabinet": ("cabinet", "cupboard", "storage cabinet"),
+    "bench": ("bench", "wooden bench", "seat bench"),
+    "mirror": ("mirror", "looking glass", "wall mirror"),
+    "painting": ("painting", "picture", "artwork", "framed picture"),
+    "side_table": ("side table", "end table", "accent table"),
+    "laundry_basket": ("laundry basket", "laundry hamper", "hamper", "clothes basket"),
+    "microwave": ("microwave", "microwave oven"),
+    "oven": ("oven", "wall oven"),
+    "dishwasher": ("dishwasher", "dish washer"),
+    "towel_rack": ("towel rack", "towel rail", "towel bar"),
+    "trash_can": ("trash can", "bin", "wastebasket", "garbage can"),
+    "vase": ("vase", "flower vase"),
+    "clock": ("clock", "wall clock"),
+    "piano": ("piano", "upright piano", "keyboard"),
+    "storage_box": ("storage box", "crate", "storage crate"),
+    "window": ("window", "windowpane", "glass window"),
+    "stairs": ("stairs", "staircase", "stairway", "flight of stairs"),
+    "fireplace": ("fireplace", "hearth", "mantelpiece"),
+    "radiator": ("radiator", "heater"),
+    "ottoman": ("ottoman", "footstool", "pouf"),
+    "stool": ("stool", "bar stool", "high stool"),
+    "filing_cabinet": ("filing cabinet", "file cabinet"),
+    "umbrella_stand": ("umbrella stand", "umbrella holder"),
+    "console_table": ("console table", "hall table", "narrow table"),
+    "aquarium": ("aquarium", "fish tank"),
+    "globe": ("globe", "world globe"),
+    "floor_cushion": ("floor cushion", "beanbag", "bean bag"),
+    "crib": ("crib", "cot", "baby bed"),
+    "toy_chest": ("toy chest", "toy box"),
+    "ironing_board": ("ironing board",),
+    "kitchen_island": ("kitchen island", "island", "breakfast bar"),
+    "sideboard": ("sideboard", "buffet", "credenza"),
+    "display_cabinet": ("display cabinet", "glass cabinet", "china cabinet"),
+}
+
+#: Human names of the palette colours (the first is the palette name itself).
+COLOUR_NAMES: dict[str, tuple[str, ...]] = {
+    "red": ("red", "bright red", "scarlet", "crimson", "cherry red"),
+    "blue": ("blue", "royal blue", "cobalt", "cobalt blue", "deep blue"),
+    "green": ("green", "grass green", "leaf green", "emerald", "emerald green"),
+    "yellow": ("yellow", "sunflower yellow", "lemon yellow", "golden yellow", "mustard"),
+    "white": ("white", "snow white", "bright white", "pure white"),
+    "black": ("black", "jet black", "ebony", "pitch black"),
+    "grey": ("grey", "gray", "mid grey", "ash grey", "dove grey"),
+    "brown": ("brown", "chocolate", "chestnut", "chocolate brown", "dark brown"),
+    "orange": ("orange", "tangerine", "pumpkin orange", "bright orange"),
+    "purple": ("purple", "violet", "plum", "deep purple"),
+    "pink": ("pink", "rose pink", "bubblegum pink", "candy pink"),
+    "beige": ("beige", "tan", "sand coloured", "oatmeal", "khaki"),
+}
+
+#: Words for each room type.
+ROOM_NAMES: dict[str, tuple[str, ...]] = {
+    "bedroom": ("bedroom", "bed room", "sleeping room"),
+    "bathroom": ("bathroom", "restroom", "washroom"),
+    "kitchen": ("kitchen", "kitchen area", "cooking area"),
+    "living_room": ("living room", "lounge", "family room", "sitting room", "den",
+                    "living area"),
+    "dining_room": ("dining room", "dining area", "eating area", "breakfast room"),
+    "office": ("office", "study", "home office", "workroom"),
+    "hallway": ("hallway", "corridor", "hall", "passageway", "passage"),
+    "laundry": ("laundry room", "utility room", "laundry"),
+    "closet": ("closet", "walk-in closet", "storage room", "storeroom", "dressing room"),
+    "entryway": ("entryway", "entrance hall", "foyer", "vestibule", "front hall", "entry"),
+    "open_plan": ("open-plan area", "great room", "open living space"),
+    "stairwell": ("stairwell", "landing", "stair hall"),
+}
+
+#: Size words a room may get, by the rule that makes them true (see ``room_attributes``).
+ROOM_SIZE_WORDS: dict[str, tuple[str, ...]] = {
+    "small": ("small", "little", "tiny", "compact", "cramped"),
+    "large": ("large", "big", "spacious", "roomy", "huge", "generous"),
+    "narrow": ("narrow", "slim", "thin"),
+    "long": ("long", "elongated", "lengthy"),
+}
+
+#: What the floor of each material looks like.
+FLOOR_PHRASES: dict[str, tuple[str, ...]] = {
+    "wood_oak": ("oak floor", "wooden floor", "hardwood floor", "light wood floor", "floorboards"),
+    "wood_walnut": ("walnut floor", "dark wood floor", "wooden floor", "hardwood floor"),
+    "wood_ash": ("ash floor", "pale wood floor", "wooden floor", "blond wood floor"),
+    "wood_cherry": ("cherry wood floor", "reddish wood floor", "wooden floor", "parquet"),
+    "carpet_beige": ("beige carpet", "cream carpet", "carpeted floor", "fitted carpet"),
+    "carpet_blue": ("blue carpet", "dusty blue carpet", "carpeted floor"),
+    "carpet_grey": ("grey carpet", "gray carpet", "carpeted floor"),
+    "carpet_rose": ("rose carpet", "pink carpet", "carpeted floor"),
+    "carpet_green": ("green carpet", "moss green carpet", "carpeted floor"),
+    "tile_white": ("white tiles", "white tile floor", "tiled floor"),
+    "tile_blue": ("blue tiles", "pale blue tiles", "tiled floor"),
+    "tile_grey": ("grey tiles", "gray tile floor", "tiled floor"),
+    "tile_terracotta": ("terracotta tiles", "terracotta floor", "clay tiles", "tiled floor"),
+    "checker_bw": ("checkered floor", "chequered floor", "black and white tiles",
+                   "checkerboard floor"),
+    "marble_white": ("white marble floor", "marble floor", "polished marble"),
+    "marble_grey": ("grey marble floor", "marble floor", "veined marble"),
+    "stone_slate": ("slate floor", "dark stone floor", "stone floor", "flagstones"),
+    "stone_sand": ("sandstone floor", "stone floor", "sandy stone floor", "flagstones"),
+}
+
+#: What the walls of each material look like.
+WALL_PHRASES: dict[str, tuple[str, ...]] = {
+    "paint_white": ("white walls", "plain white walls"),
+    "paint_cream": ("cream walls", "cream coloured walls", "ivory walls"),
+    "paint_sage": ("sage green walls", "sage walls", "soft green walls"),
+    "paint_sky": ("sky blue walls", "pale blue walls", "light blue walls"),
+    "paint_blush": ("blush pink walls", "pale pink walls", "rosy walls"),
+    "paint_lavender": ("lavender walls", "lilac walls", "mauve walls"),
+    "paint_butter": ("butter yellow walls", "pale yellow walls", "buttery walls"),
+    "paint_grey": ("grey walls", "gray walls", "light grey walls"),
+    "paint_mint": ("mint green walls", "mint walls", "minty walls"),
+    "paint_peach": ("peach walls", "peach coloured walls", "apricot walls"),
+    "paint_taupe": ("taupe walls", "greyish brown walls", "mushroom coloured walls"),
+    "tile_white_wall": ("white tiled walls", "white wall tiles"),
+    "tile_aqua_wall": ("aqua tiles", "turquoise wall tiles", "aqua tiled walls"),
+}
+
+#: Motion verbs and verb phrases, by what they take.
+MOVE = ("walk", "go", "head", "move", "proceed", "continue", "make your way", "carry on",
+        "keep going", "travel", "stroll", "advance", "press on", "keep walking")
+ENTER = ("enter", "go into", "walk into", "step into", "head into", "move into",
+         "make your way into", "continue into", "come into", "proceed into", "pass into",
+         "get into", "slip into", "wander into")
+EXIT = ("exit", "leave", "walk out of", "go out of", "head out of", "step out of",
+        "get out of", "move out of", "make your way out of", "come out of", "depart")
+CROSS = ("walk through", "go through", "cross", "head through", "pass through",
+         "move through", "make your way through", "walk across", "go across", "traverse",
+         "continue through", "cut through")
+ALONG = ("walk down", "go down", "head down", "follow", "walk along", "go along",
+         "continue down", "proceed down", "move along", "travel down", "walk the length of",
+         "make your way down")
+PASS = ("pass", "walk past", "go past", "move past", "continue past", "head past", "walk by",
+        "go by", "pass by", "stroll past", "make your way past", "keep going past")
+STOP = ("stop", "wait", "halt", "stand", "pause", "come to a stop", "come to a halt", "stay",
+        "remain", "finish", "end up")
+TOWARD = ("toward", "towards", "in the direction of", "over to", "up to")
+
+#: Turn phrases; ``{d}`` is left or right.
+TURN = ("turn {d}", "take a {d}", "make a {d}", "go {d}", "hang a {d}", "make a {d} turn",
+        "take a {d} turn", "swing {d}", "head {d}", "turn to the {d}", "turn to your {d}",
+        "veer {d}", "pivot {d}", "rotate {d}", "hook {d}")
+SLIGHT = ("bear {d}", "veer slightly {d}", "keep slightly {d}", "curve {d}", "drift {d}",
+          "angle {d}", "turn slightly {d}", "make a slight {d}", "take a gentle {d}")
+SHARP = ("take a sharp {d}", "make a hard {d}", "turn sharply {d}", "make a sharp {d} turn",
+         "do a tight {d}")
+AROUND = ("turn around", "turn all the way around", "make a u-turn", "spin around",
+          "about face", "turn to face the other way", "double back", "reverse direction",
+          "turn back around")
+
+#: How a side is said; ``{d}`` is left or right.
+SIDE = ("on your {d}", "on the {d}", "to your {d}", "on your {d} side", "on the {d} side",
+        "on your {d}-hand side", "on the {d}-hand side", "to the {d}")
+AHEAD = ("ahead", "in front of you", "straight ahead", "directly ahead", "ahead of you",
+         "just ahead", "dead ahead")
+
+#: Words for a doorway, plain and wide (one wider than 1.3 m).
+DOOR = ("door", "doorway", "opening", "entrance", "door frame", "entry", "doorframe")
+WIDE_DOOR = ("wide opening", "archway", "broad opening", "open archway", "wide doorway",
+             "large opening", "double doorway")
+
+#: Ordinals and counts for doors.
+ORDINAL = ("first", "second", "third", "fourth", "fifth")
+COUNT = ("one", "two", "three", "four", "five")
+
+#: Number words for distances (metres, feet, steps).
+NUMBER = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven",
+          8: "eight", 9: "nine", 10: "ten", 11: "eleven", 12: "twelve", 13: "thirteen",
+          14: "fourteen", 15: "fifteen", 16: "sixteen", 17: "seventeen", 18: "eighteen",
+          19: "nineteen", 20: "twenty", 25: "twenty-five", 30: "thirty", 35: "thirty-five",
+          40: "forty", 45: "forty-five", 50: "fifty", 60: "sixty"}
+#: Distance units: name and metres per unit (a walking step or pace ≈ 0.75 m).
+UNITS = (("metres", 1.0), ("meters", 1.0), ("feet", 0.3048), ("steps", 0.75),
+         ("paces", 0.75), ("yards", 0.9144))
+APPROX = ("about", "roughly", "around", "approximately", "some", "maybe", "nearly")
+
+#: Sentence openers and connectives.
+NEXT = ("Now", "Next", "Then", "After that", "From there", "From here", "Afterwards",
+        "At this point", "Once there", "Continuing on")
+DONE = ("That is your destination.", "You have arrived.", "That is where you stop.",
+        "You are done.", "This is the goal.", "You have reached the end.",
+        "That's the spot.", "Your goal is right there.", "You're finished.",
+        "This is where the path ends.")
+SEE = ("you will see", "you'll see", "you should see", "you can see", "you will notice",
+       "you'll notice", "you will pass", "you'll spot", "you will find", "look out for",
+       "keep an eye out for", "there will be", "you'll come across")
+
+#: Words for object attributes a rule can check (see ``instructions_v2.object_attributes``).
+OBJECT_ATTR_WORDS: dict[str, tuple[str, ...]] = {
+    "tall": ("tall", "high", "towering"),
+    "short": ("short", "low", "squat"),
+    "large": ("large", "big", "oversized", "huge"),
+    "small": ("small", "little", "petite", "modest"),
+    "wide": ("wide", "broad"),
+    "narrow": ("narrow", "slender", "slim"),
+    "single": ("single", "twin"),
+    "double": ("double", "queen size", "wide double"),
+    "long": ("long", "extended"),
+}
+#: Where an object stands in its room.
+OBJECT_PLACE_WORDS: dict[str, tuple[str, ...]] = {
+    "corner": ("in the corner", "in the corner of the room", "tucked in the corner",
+               "standing in the corner"),
+    "wall": ("against the wall", "along the wall", "by the wall", "up against the wall",
+             "pushed against the wall"),
+    "middle": ("in the middle of the room", "in the centre of the room",
+               "in the center of the room", "in the middle", "at the centre of the room"),
+}
+#: Adverbs that may qualify a motion without changing what it claims.
+MANNER = ("straight", "directly", "slowly", "carefully", "calmly", "steadily", "quickly",
+          "briskly", "casually", "gently", "simply", "just")
+#: Words that open an instruction as people do.
+OPENERS = ("Okay, ", "Alright, ", "Ok, ", "So, ", "First, ", "To begin, ", "Please ",
+           "Right, ", "Well, ", "Now, ", "To start, ", "Firstly, ", "Initially, ")
