@@ -6,7 +6,7 @@ bumps ``SEMANTIC_CLASSES_VERSION``. Id 0 is background / unknown.
 
 from __future__ import annotations
 
-SEMANTIC_CLASSES_VERSION = "semantic-classes-v1"
+SEMANTIC_CLASSES_VERSION = "semantic-classes-v2"
 
 STRUCTURE_CLASSES = ("wall", "floor", "ceiling")
 
@@ -17,6 +17,10 @@ OBJECT_CLASSES = (
     "tv", "tv_stand", "wardrobe", "washing_machine", "dryer", "shelf", "cabinet", "bench",
     "mirror", "painting", "side_table", "laundry_basket", "microwave", "oven", "dishwasher",
     "towel_rack", "trash_can", "vase", "clock", "piano", "storage_box",
+    # semantic-classes-v2 (house-gen-v2) appends these; the ids above are unchanged.
+    "window", "stairs", "fireplace", "radiator", "ottoman", "stool", "filing_cabinet",
+    "umbrella_stand", "console_table", "aquarium", "globe", "floor_cushion", "crib",
+    "toy_chest", "ironing_board", "kitchen_island", "sideboard", "display_cabinet",
 )  # fmt: skip
 
 SEMANTIC_CLASSES = ("background", *STRUCTURE_CLASSES, *OBJECT_CLASSES)

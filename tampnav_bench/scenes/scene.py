@@ -208,12 +208,13 @@ def get_scene(name: str | Path, *, build: bool = True) -> Scene:
         )
     if not build:
         raise SceneError(f"scene {name!r} is not built yet (cache: {cache_dir() / 'scenes'})")
-    from tampnav_bench.scenes.procgen import GENERATOR_VERSION, generate_house
+    from tampnav_bench.scenes.procgen import HOUSE_GENERATORS
 
-    if m["gen"] != GENERATOR_VERSION:
+    if m["gen"] not in HOUSE_GENERATORS:
         raise SceneError(
-            f"scene {name!r} needs generator {m['gen']}, this version has {GENERATOR_VERSION}"
+            f"scene {name!r} needs generator {m['gen']}; this version has "
+            f"{', '.join(HOUSE_GENERATORS)}"
         )
-    spec = generate_house(int(m["seed"]), m["size"])
+    spec = HOUSE_GENERATORS[m["gen"]](int(m["seed"]), m["size"])
     out = cache_dir() / "scenes" / spec.scene_id
     return load_scene(build_scene(spec, out, overwrite=out.exists()))

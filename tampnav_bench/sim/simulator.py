@@ -27,6 +27,7 @@ from tampnav_bench.sim.controller import (
     ControllerConfig,
 )
 from tampnav_bench.sim.rig import CameraRig, get_rig, mujoco_to_opencv, pixel_to_world
+from tampnav_bench.sim.room_lights import RoomLights
 
 
 @dataclass(frozen=True)
@@ -113,6 +114,7 @@ class Simulator:
         self.last_obs: Observation | None = None
         self.sim_steps = 0
         mujoco.mj_forward(self.model, self.data)
+        self._room_lights = RoomLights.for_model(self.model, self.scene.spec)
 
     # -- pose and state -------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
@@ -185,6 +187,8 @@ class Simulator:
 
     def observe(self, *, semantic: bool = False) -> Observation:
         """Render all views (RGB + depth, and segmentation when asked)."""
+        if self._room_lights is not None:
+            self._room_lights.place(self.model, self.data, self.pose()[:2])
         out = self.renderer.render(self.data, semantic=semantic)
         sem = inst = None
         if semantic:

@@ -5,7 +5,20 @@ per-room programs of multi-part primitive objects (:mod:`.furniture`), with proc
 and wall textures (:mod:`.textures`); :mod:`.generator` puts them together.
 """
 
-from tampnav_bench.scenes.procgen.generator import GENERATOR_VERSION, SIZES, generate_house
-from tampnav_bench.scenes.procgen.textures import render_texture
+from collections.abc import Callable
 
-__all__ = ["GENERATOR_VERSION", "SIZES", "generate_house", "render_texture"]
+from tampnav_bench.scenes.procgen.generator import GENERATOR_VERSION, SIZES, generate_house
+from tampnav_bench.scenes.procgen.generator_v2 import GENERATOR_VERSION_V2, generate_house_v2
+from tampnav_bench.scenes.procgen.textures import render_texture
+from tampnav_bench.scenes.spec import HouseSpec
+
+#: Every house generator by version: generated scene ids resolve through this table.
+HOUSE_GENERATORS: dict[str, Callable[[int, str], HouseSpec]] = {
+    GENERATOR_VERSION: generate_house,
+    GENERATOR_VERSION_V2: generate_house_v2,
+}
+
+__all__ = [
+    "GENERATOR_VERSION", "GENERATOR_VERSION_V2", "HOUSE_GENERATORS", "SIZES", "generate_house",
+    "generate_house_v2", "render_texture",
+]

@@ -1,0 +1,313 @@
+"""``generate_house_v2(seed, size)``: the ``house-gen-v2`` houses.
+
+Same stages and seeding scheme as v1 (:mod:`.generator`: one generator per stage and per
+room, floats rounded to 4 decimals), with v2's floor plans (:mod:`.floorplan_v2`), furniture
+(:mod:`.furniture_v2`: more categories, shape variants, named frames, wall-mounted objects)
+and, in ``HouseSpec.extra``:
+
+* ``layout``: footprint type, whether there is a hallway, the room-graph shape;
+* ``open_doors``: ids of the open-plan openings (the MJCF builder leaves out their lintel);
+* ``objects``: per instance id (string) the builder's ``variant`` / ``frame``;
+* ``lights``: per room one or two ceiling point lights (no shadows), tinted per room type.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tampnav_bench.scenes.procgen import floorplan as fp
+from tampnav_bench.scenes.procgen import floorplan_v2 as fp2
+from tampnav_bench.scenes.procgen import furniture_v2 as f2
+from tampnav_bench.scenes.procgen.furniture import GROW_AREA, Companion, Slot
+from tampnav_bench.scenes.procgen.generator import (
+    CEILING,
+    SIZES,
+    WALL_HEIGHT,
+    _assign_materials,
+    _instance,
+    _overlap,
+    _Placed,
+    _polygon,
+    _r,
+    _rng,
+    _RoomPlacer,
+    local_box,
+)
+from tampnav_bench.scenes.procgen.textures import MATERIALS
+from tampnav_bench.scenes.spec import Door, HouseSpec, Part, Room, Wall
+
+GENERATOR_VERSION_V2 = "house-gen-v2"
+
+
+def _w(category: str, prob: float, place: str = "mount") -> Slot:
+    return Slot(category, prob, place=place)
+
+
+#: v2 room programs: v1's slots (recipes from v2) plus the new categories; ``mount`` slots
+#: are wall-mounted (see :data:`furniture_v2.WALL_MOUNTED`).
+PROGRAMS_V2: dict[str, tuple[Slot, ...]] = {
+    "bedroom": (
+        Slot("bed", companions=(Companion("nightstand", "left", 0.85),
+                                Companion("nightstand", "right", 0.6),
+                                Companion("rug", "front", 0.3))),
+        Slot("wardrobe", 0.7), Slot("dresser", 0.35), Slot("lamp", 0.3, place="corner"),
+        Slot("plant", 0.2, place="corner"), Slot("armchair", 0.2),
+        Slot("desk", 0.15, companions=(Companion("office_chair", "front", turn=2),)),
+        Slot("crib", 0.08), Slot("toy_chest", 0.1), Slot("ottoman", 0.15, place="corner"),
+        Slot("radiator", 0.25), Slot("storage_box", 0.12, place="corner"),
+        _w("window", 0.85), _w("painting", 0.5), _w("mirror", 0.25), _w("clock", 0.15),
+    ),
+    "bathroom": (
+        Slot("toilet"), Slot("sink"), Slot("bathtub", 0.5), Slot("shower", 0.4, place="corner"),
+        Slot("towel_rack", 0.45), Slot("trash_can", 0.4, place="corner"),
+        Slot("laundry_basket", 0.2, place="corner"), Slot("radiator", 0.2),
+        _w("mirror", 0.6), _w("window", 0.5),
+    ),
+    "kitchen": (
+        Slot("fridge", place="corner"), Slot("stove"), Slot("kitchen_counter", count=(1, 2),
+                                                            grow=True),
+        Slot("oven", 0.35), Slot("dishwasher", 0.45), Slot("microwave", 0.25),
+        Slot("kitchen_island", 0.3, place="center"),
+        Slot("dining_table", 0.25, place="center", companions=(Companion("chair", "around"),)),
+        Slot("trash_can", 0.5, place="corner"), Slot("stool", 0.3, place="corner"),
+        Slot("plant", 0.15, place="corner"),
+        _w("window", 0.7), _w("clock", 0.3), _w("painting", 0.2),
+    ),
+    "living_room": (
+        Slot("sofa", companions=(Companion("coffee_table", "front", 0.9, gap=0.4),
+                                 Companion("tv", "opposite", 0.8, fallback="wall"),
+                                 Companion("rug", "front", 0.5))),
+        Slot("armchair", 0.6, count=(1, 2), grow=True), Slot("fireplace", 0.35),
+        Slot("bookshelf", 0.35), Slot("stairs", 0.2), Slot("side_table", 0.4, place="corner"),
+        Slot("piano", 0.2), Slot("tv_stand", 0.25), Slot("display_cabinet", 0.2),
+        Slot("aquarium", 0.1), Slot("ottoman", 0.25, place="corner"),
+        Slot("floor_cushion", 0.15, place="corner"), Slot("globe", 0.1, place="corner"),
+        Slot("plant", 0.5, count=(1, 2), place="corner", grow=True),
+        Slot("lamp", 0.45, place="corner", grow=True), Slot("radiator", 0.25),
+        _w("window", 0.85), _w("painting", 0.7), _w("clock", 0.2), _w("mirror", 0.15),
+    ),
+    "dining_room": (
+        Slot("dining_table", place="center", companions=(Companion("chair", "around"),)),
+        Slot("sideboard", 0.5), Slot("display_cabinet", 0.3), Slot("dresser", 0.15),
+        Slot("plant", 0.4, place="corner", grow=True), Slot("lamp", 0.25, place="corner"),
+        Slot("radiator", 0.2),
+        _w("window", 0.7), _w("painting", 0.6), _w("clock", 0.3),
+    ),
+    "office": (
+        Slot("desk", companions=(Companion("office_chair", "front", turn=2),)),
+        Slot("bookshelf", 0.7, count=(1, 2), grow=True), Slot("filing_cabinet", 0.5),
+        Slot("globe", 0.2, place="corner"), Slot("storage_box", 0.2, place="corner"),
+        Slot("trash_can", 0.4, place="corner"), Slot("plant", 0.3, place="corner"),
+        Slot("armchair", 0.2), Slot("lamp", 0.25, place="corner"),
+        _w("window", 0.7), _w("painting", 0.4), _w("clock", 0.2),
+    ),
+    "hallway": (
+        Slot("plant", 0.5, count=(1, 2), place="corner", grow=True),
+        Slot("console_table", 0.3), Slot("stairs", 0.12), Slot("lamp", 0.2, place="corner"),
+        Slot("bench", 0.2), Slot("shoe_rack", 0.15), Slot("umbrella_stand", 0.15,
+                                                          place="corner"),
+        Slot("radiator", 0.2),
+        _w("painting", 0.6), _w("mirror", 0.25), _w("window", 0.3), _w("clock", 0.15),
+    ),
+    "laundry": (
+        Slot("washing_machine", count=(1, 2)), Slot("dryer", 0.6),
+        Slot("laundry_basket", 0.6, place="corner"), Slot("ironing_board", 0.35),
+        Slot("shelf", 0.5), Slot("storage_box", 0.3, place="corner"),
+        _w("window", 0.4),
+    ),
+    "closet": (
+        Slot("shelf", 0.8, grow=True), Slot("wardrobe", 0.4), Slot("shoe_rack", 0.5),
+        Slot("storage_box", 0.5, place="corner"), Slot("laundry_basket", 0.3, place="corner"),
+        _w("mirror", 0.4),
+    ),
+    "entryway": (
+        Slot("coat_rack", 0.8, place="corner"), Slot("shoe_rack", 0.8), Slot("stairs", 0.35),
+        Slot("bench", 0.4), Slot("console_table", 0.35), Slot("umbrella_stand", 0.45,
+                                                              place="corner"),
+        Slot("plant", 0.35, place="corner"), Slot("rug", 0.4, place="center"),
+        _w("mirror", 0.5), _w("painting", 0.4), _w("window", 0.5), _w("clock", 0.3),
+    ),
+}
+
+#: Ceiling light colour per room type (warm living spaces, cooler service rooms).
+LIGHT_TINT: dict[str, tuple[float, float, float]] = {
+    "bedroom": (1.0, 0.9, 0.78), "living_room": (1.0, 0.88, 0.74), "dining_room": (1.0, 0.86,
+                                                                                   0.7),
+    "kitchen": (0.96, 0.97, 1.0), "bathroom": (0.94, 0.97, 1.0), "office": (0.98, 0.98, 1.0),
+    "hallway": (1.0, 0.92, 0.82), "laundry": (0.94, 0.96, 1.0), "closet": (1.0, 0.94, 0.86),
+    "entryway": (1.0, 0.9, 0.8),
+}
+LIGHT_Z = 2.4
+
+
+@dataclass
+class _PlacedV2(_Placed):
+    info: dict[str, str] = field(default_factory=dict)
+
+
+class _RoomPlacerV2(_RoomPlacer):
+    """v1's placer on v2 recipes and programs, plus wall-mounted objects."""
+
+    def __init__(self, plan: fp.FloorPlan, k: int, rng: np.random.Generator, cap: int,
+                 outside: np.ndarray) -> None:
+        super().__init__(plan, k, rng, cap)
+        self.rect = plan.rooms[k].rect
+        self.outside = outside
+        self._info: dict[str, str] = {}
+        self.infos: list[dict[str, str]] = []
+
+    def furnish(self) -> list[_Placed]:
+        for slot in PROGRAMS_V2[self.type]:
+            if self.rng.random() >= slot.prob:
+                continue
+            if slot.place == "mount":
+                self._mount(slot.category)
+                continue
+            hi = slot.count[1] + (int(self.area // GROW_AREA) - 1 if slot.grow else 0)
+            for _ in range(int(self.rng.integers(slot.count[0], max(hi, slot.count[0]) + 1))):
+                parent = self._place(slot.category, slot.place)
+                if parent is None:
+                    break
+                for comp in slot.companions:
+                    if self.rng.random() < comp.prob:
+                        self._companion(parent, comp)
+        return self.placed
+
+    def _colour(self, category: str) -> str:
+        options = f2.RECIPES_V2[category].colours
+        used = {o.colour for o in self.placed if o.category == category}
+        free = [c for c in options if c not in used] or list(options)
+        return str(self.rng.choice(free))
+
+    def _build(self, category: str, scale: float = 1.0) -> tuple[str, tuple[Part, ...], Any]:
+        colour = self._colour(category)
+        parts, self._info = f2.make_parts_v2(category, self.rng, colour, scale)
+        lo, hi = local_box(parts)
+        return colour, tuple(parts), (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
+
+    def _try_add(self, cand: _Placed) -> bool:
+        ok = super()._try_add(cand)
+        if ok:
+            self.infos.append(dict(self._info))
+        return ok
+
+    def _mount(self, category: str) -> None:
+        """Hang a wall-mounted object: clear of doors and of objects reaching its height."""
+        if len(self.placed) >= self.cap:
+            return
+        colour, parts, local = self._build(category)
+        z0 = min(p.pos[2] - p.size[2] for p in parts)
+        for _ in range(12):
+            lengths = np.array([self.rect.h, self.rect.w, self.rect.h, self.rect.w], float)
+            k = int(self.rng.choice(4, p=lengths / lengths.sum()))
+            pose = self._wall_pose(local, k, None)
+            if pose is None:
+                continue
+            cand = _PlacedV2(category, colour, parts, local, *pose)
+            f = cand.footprint
+            if f2.WALL_MOUNTED[category] == "exterior" and not self._exterior(k, f):
+                continue
+            if any(_overlap(f, z) for z in self.keep):
+                continue
+            if any(_overlap(f, o.footprint, 0.05) and _top(o.parts) > z0 - 0.05
+                   for o in self.placed):
+                continue
+            self.placed.append(cand)
+            self.infos.append(dict(self._info))
+            return
+
+    def _exterior(self, k: int, f: tuple[float, float, float, float]) -> bool:
+        """Whether the wall behind footprint ``f`` (wall ``k`` of the room) faces outside."""
+        r = self.rect
+        g = fp.GRID
+        if k in (0, 2):
+            col = r.x0 - 1 if k == 0 else r.x1
+            cells = range(int(math.floor(f[2] / g)), int(math.ceil(f[3] / g)))
+            return all(self._out(col, c) for c in cells)
+        row = r.y0 - 1 if k == 1 else r.y1
+        cells = range(int(math.floor(f[0] / g)), int(math.ceil(f[1] / g)))
+        return all(self._out(c, row) for c in cells)
+
+    def _out(self, x: int, y: int) -> bool:
+        w, h = self.outside.shape
+        return not (0 <= x < w and 0 <= y < h) or bool(self.outside[x, y])
+
+
+def _top(parts: tuple[Part, ...]) -> float:
+    return max(p.pos[2] + (p.size[1] if p.shape == "cylinder" else p.size[2]) for p in parts)
+
+
+def generate_house_v2(seed: int, size: str) -> HouseSpec:
+    """The v2 house for (``seed``, ``size``); deterministic for a given version."""
+    if size not in SIZES:
+        raise ValueError(f"unknown house size {size!r}; valid sizes: {', '.join(SIZES)}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seed, idx = int(seed), SIZES.index(size)
+    sc = fp2.SIZE_CLASSES_V2[size]
+    plan, layout = fp2.make_floorplan_v2(_rng(seed, idx, "layout-v2"), sc, size == "tiny")
+    floors, walls_m = _assign_materials(plan, _rng(seed, idx, "materials"))
+    rooms = tuple(
+        Room(name=r.name, type=r.type, polygon=_polygon(r.rect), floor_material=floors[k],
+             wall_material=walls_m[k], ceiling_material=CEILING)
+        for k, r in enumerate(plan.rooms)
+    )
+    names = [r.name for r in plan.rooms]
+    doors = tuple(
+        Door(door_id=i + 1, position=(_r(d.position[0]), _r(d.position[1])), width=_r(d.width),
+             axis=d.axis, rooms=(names[d.rooms[0]], names[d.rooms[1]]))
+        for i, d in enumerate(plan.doors)
+    )
+    walls = tuple(
+        Wall(p0=(_r(w.p0[0]), _r(w.p0[1])), p1=(_r(w.p1[0]), _r(w.p1[1])),
+             thickness=fp.WALL_THICKNESS, height=WALL_HEIGHT,
+             rooms=tuple(names[i] if i >= 0 else "" for i in w.rooms))
+        for w in fp.build_walls(plan)
+    )
+    outside = np.ones((plan.width, plan.height), dtype=bool)
+    for room in plan.rooms:
+        outside[room.rect.x0 : room.rect.x1, room.rect.y0 : room.rect.y1] = False
+    objects, infos = [], {}
+    for k, room in enumerate(plan.rooms):
+        placer = _RoomPlacerV2(plan, k, _rng(seed, idx, "furniture-v2", k), sc.objects_per_room,
+                               outside)
+        for obj, info in zip(placer.furnish(), placer.infos):
+            inst = _instance(len(objects) + 1, room.name, obj)
+            objects.append(inst)
+            if info:
+                infos[str(inst.instance_id)] = info
+    used = sorted(set(floors) | set(walls_m) | {CEILING})
+    extra = {
+        "layout": {**{k: v for k, v in layout.items() if k != "open_doors"},
+                   "graph": fp2.room_graph_shape(plan)},
+        "open_doors": [i + 1 for i in layout["open_doors"]],
+        "objects": infos,
+        "lights": _lights(plan),
+    }
+    return HouseSpec(
+        generator=GENERATOR_VERSION_V2, seed=seed, size=size, wall_height=WALL_HEIGHT,
+        rooms=rooms, doors=doors, walls=walls, objects=tuple(objects),
+        materials=tuple(MATERIALS[m] for m in used),
+        bounds=((0.0, 0.0), (_r(plan.width * fp.GRID), _r(plan.height * fp.GRID))),
+        extra=extra,
+    )
+
+
+def _lights(plan: fp.FloorPlan) -> list[dict[str, Any]]:
+    """One ceiling point light per room (two along long rooms), tinted by room type."""
+    out = []
+    for room in plan.rooms:
+        x0, y0, x1, y1 = room.rect.metres()
+        long_x = (x1 - x0) >= (y1 - y0)
+        n = 2 if max(x1 - x0, y1 - y0) >= 7.0 else 1
+        for i in range(n):
+            t = (i + 0.5) / n
+            x = x0 + t * (x1 - x0) if long_x else (x0 + x1) / 2
+            y = (y0 + y1) / 2 if long_x else y0 + t * (y1 - y0)
+            out.append({"room": room.name, "pos": [_r(x), _r(y), LIGHT_Z],
+                        "rgb": list(LIGHT_TINT.get(room.type, (1.0, 1.0, 1.0)))})
+    return out
