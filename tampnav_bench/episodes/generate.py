@@ -51,7 +51,7 @@ from tampnav_bench.episodes.instructions import (
     tokenize,
     vocabulary,
 )
-from tampnav_bench.episodes.instructions_v2 import render_v2
+from tampnav_bench.episodes.instructions_v2 import render_v2, vocabulary_v2
 from tampnav_bench.episodes.io import write_episodes, write_ground_truth
 from tampnav_bench.episodes.schema import Episode, GroundTruth, Instruction
 from tampnav_bench.episodes.stats import LONG_BIN_EDGES, long_bin
@@ -110,14 +110,15 @@ class SplitPlan:
     n_episodes: int
     houses: tuple[tuple[int, str], ...]
     seen: bool = False
+    #: House generator of the split's scenes.
+    generator: str = "house-gen-v1"
 
     @property
     def scene_ids(self) -> list[str]:
         """Generated scene ids of the houses, in plan order."""
-        from tampnav_bench.scenes.procgen import GENERATOR_VERSION
         from tampnav_bench.scenes.spec import scene_id_for
 
-        return [scene_id_for(GENERATOR_VERSION, size, seed) for seed, size in self.houses]
+        return [scene_id_for(self.generator, size, seed) for seed, size in self.houses]
 
     def allocation(self) -> list[int]:
         """Episodes per house, proportional to SIZE_WEIGHT (largest remainders win)."""
@@ -140,6 +141,13 @@ class BenchmarkPlan:
     description: str = ""
     version: str = "v1"
     sampling: Sampling | None = field(default=None, compare=False)
+    #: Instruction grammar (``instr-gen-v1`` or ``instr-gen-v2``).
+    instructions: str = INSTRUCTION_GENERATOR
+
+    @property
+    def house_generator(self) -> str:
+        """The house generator of the plan's splits (one per plan)."""
+        return self.splits[0].generator
 
     def split(self, name: str) -> SplitPlan:
         """The split called ``name``."""
@@ -154,18 +162,22 @@ def houses(base_seed: int, n: int) -> tuple[tuple[int, str], ...]:
     return tuple((base_seed + i, SIZE_CYCLE[i % len(SIZE_CYCLE)]) for i in range(n))
 
 
-def _plan(bid: str, style: str, sizes: tuple[int, int, int, int], text: str) -> BenchmarkPlan:
+def _plan(bid: str, style: str, sizes: tuple[int, int, int, int], text: str,
+          generator: str = "house-gen-v1", instructions: str = INSTRUCTION_GENERATOR,
+          version: str = "v1") -> BenchmarkPlan:
     train = houses(1000, 61)
     return BenchmarkPlan(
         bid,
         style,
         (
-            SplitPlan("train", sizes[0], train),
-            SplitPlan("val_seen", sizes[1], train[:53], seen=True),
-            SplitPlan("val_unseen", sizes[2], houses(2000, 11)),
-            SplitPlan("test", sizes[3], houses(3000, 18)),
+            SplitPlan("train", sizes[0], train, generator=generator),
+            SplitPlan("val_seen", sizes[1], train[:53], seen=True, generator=generator),
+            SplitPlan("val_unseen", sizes[2], houses(2000, 11), generator=generator),
+            SplitPlan("test", sizes[3], houses(3000, 18), generator=generator),
         ),
         text,
+        version=version,
+        instructions=instructions,
     )
 
 
@@ -179,6 +191,21 @@ BENCHMARKS: dict[str, BenchmarkPlan] = {
         "rxr-proc-v1", "rxr", (6000, 700, 1500, 2000),
         "RxR-style episodes on the same houses: longer paths through one or two waypoints "
         "(not always shortest), fine-grained generated guide instructions (en-US).",
+    ),
+    "r2r-proc-v2": _plan(
+        "r2r-proc-v2", "r2r", (10819, 778, 1839, 3408),
+        "R2R-CE-sized episodes on house-gen-v2 houses (L/T/U/courtyard footprints, bending "
+        "and branching hallways or none, open plan, 61 object categories): shortest-path "
+        "references, instr-gen-v2 instructions (large lexicon, relations, attributes, "
+        "distances; every claim verified).",
+        "house-gen-v2", "instr-gen-v2", "v2",
+    ),
+    "rxr-proc-v2": _plan(
+        "rxr-proc-v2", "rxr", (6000, 700, 1500, 2000),
+        "RxR-style episodes on the house-gen-v2 houses: longer paths through one or two "
+        "waypoints, instr-gen-v2 walk-through instructions (en-US) with descriptions of "
+        "what is seen.",
+        "house-gen-v2", "instr-gen-v2", "v2",
     ),
 }
 
@@ -568,7 +595,8 @@ def _episode(style: str, eid: int, job: HouseJob, raw: dict[str, Any],
 def jobs_for(plan: BenchmarkPlan, split: SplitPlan) -> list[HouseJob]:
     """The per-house jobs of one split."""
     return [
-        HouseJob(plan.benchmark_id, plan.style, split.name, seed, sid, n, split.seen)
+        HouseJob(plan.benchmark_id, plan.style, split.name, seed, sid, n, split.seen,
+                 plan.instructions)
         for (seed, _), sid, n in zip(split.houses, split.scene_ids, split.allocation())
         if n > 0
     ]
@@ -583,7 +611,7 @@ def write_split(
     jobs: list[HouseJob], out: Path,
 ) -> dict[str, Any]:
     """Write one split's two files from its per-house results; return its manifest entry."""
-    vocab = vocabulary()
+    vocab = vocabulary() if plan.instructions == INSTRUCTION_GENERATOR else vocabulary_v2()
     index = {w: i for i, w in enumerate(vocab)}
     episodes, gts = [], {}
     base = SPLITS.index(split.name) * 100_000 if split.name in SPLITS else 0
@@ -628,8 +656,6 @@ def build_benchmark(
     ``out_root`` defaults to :func:`episodes_root`; ``splits`` to all of the plan's. Houses
     are processed by ``processes`` workers (1: in this process). Returns the folder.
     """
-    from tampnav_bench.scenes.procgen import GENERATOR_VERSION
-
     if isinstance(plan, str):
         if plan not in BENCHMARKS:
             raise KeyError(f"unknown benchmark {plan!r}; known: {', '.join(BENCHMARKS)}")
@@ -653,8 +679,8 @@ def build_benchmark(
         "style": plan.style,
         "version": plan.version,
         "description": plan.description,
-        "generators": {"house": GENERATOR_VERSION, "episode": EPISODE_GENERATOR,
-                       "instruction": INSTRUCTION_GENERATOR},
+        "generators": {"house": plan.house_generator, "episode": EPISODE_GENERATOR,
+                       "instruction": plan.instructions},
         "regenerate": f"tampnav-bench episodes build --benchmark {plan.benchmark_id}",
         "house_seeds": "train 1000+i, val_seen = first train houses, val_unseen 2000+i, "
                        "test 3000+i; size class SIZE_CYCLE[i % 10] (5 large, 4 medium, 1 small)",

@@ -69,14 +69,25 @@ def nouns(category: str) -> tuple[str, ...]:
     return lx.NOUNS.get(category, (category.replace("_", " "),))
 
 
-def object_names(category: str, colour: str | None) -> list[str]:
-    """Every phrase that names an object of ``category`` (in ``colour`` when given)."""
-    if colour is None:
-        return list(nouns(category))
-    cols = lx.COLOUR_NAMES.get(colour, (colour,))
-    if category == "plant":
-        return [f"plant in the {c} pot" for c in cols] + [f"plant in a {c} pot" for c in cols]
-    return [f"{c} {n}" for c in cols for n in nouns(category)]
+def object_names(category: str, colour: str | None, variant: str | None = None) -> list[str]:
+    """Every phrase that names an object of ``category`` (in ``colour`` when given).
+
+    With ``variant`` (a house-gen-v2 shape variant) its variant names are included too
+    ("round blue dining table", "four-poster bed").
+    """
+    cols = lx.COLOUR_NAMES.get(colour, (colour,)) if colour is not None else ("",)
+    if category == "plant" and colour is not None:
+        out = [f"plant in the {c} pot" for c in cols] + [f"plant in a {c} pot" for c in cols]
+    else:
+        out = [f"{c} {n}".strip() for c in cols for n in nouns(category)]
+    for tpl in lx.VARIANT_NAMES.get((category, variant or ""), ()):
+        out += [tpl.format(c=f"{c} " if c else "", n=n) for c in cols for n in nouns(category)]
+    return list(dict.fromkeys(out))
+
+
+def object_info(view: HouseView, obj_id: int) -> dict[str, str]:
+    """The house-gen-v2 builder info of an object (``variant``, ``frame``; {} for v1)."""
+    return view.spec.extra.get("objects", {}).get(str(obj_id), {})
 
 
 #: How an object's size attributes are read from its recipe's ranges: per category, the
@@ -168,6 +179,71 @@ def room_attributes(view: HouseView, room: str) -> set[str]:
     if max(w, h) / max(min(w, h), 1e-6) >= LONG_RATIO:
         out.add("long")
     return out
+
+
+_KIDS = ("toy_chest", "rocking_horse", "dollhouse")
+_GYM = ("treadmill", "exercise_bike", "punching_bag")
+_MUSIC = ("piano", "drum_kit", "guitar")
+
+
+def room_roles(view: HouseView, room: str) -> set[str]:
+    """Role keys (of :data:`lexicon_v2.ROOM_ROLE_NAMES`) a room's contents or place give it.
+
+    ``master``: the strictly largest of two or more bedrooms; ``nursery``: a bedroom with a
+    crib; ``kids``: a bedroom with a toy chest, rocking horse or dollhouse and no crib;
+    ``ensuite``: a bathroom whose only doorway leads to a bedroom; ``powder``: a bathroom
+    with neither bathtub nor shower; ``library``: an office or living room with two or more
+    bookshelves; ``eat_in``: a kitchen with a dining table; ``mudroom``: an entryway with a
+    bench and a shoe rack; ``stair_hall``: a hallway or entryway with stairs; ``gym``: an
+    office with exercise equipment; ``music``: a room with two or more instruments;
+    ``games``: a room with a pool or table-tennis table.
+    """
+    i = view.room_index[room]
+    rtype = view.room_types[i]
+    cats = [view.objects[o].category for o in view.objects_in(room)]
+    out = set()
+    area = _area(view, room)
+    if rtype == "bedroom":
+        beds = [r for r, t in zip(view.room_names, view.room_types) if t == "bedroom"]
+        if len(beds) >= 2 and all(area > _area(view, r) for r in beds if r != room):
+            out.add("master")
+        if "crib" in cats:
+            out.add("nursery")
+        elif any(c in cats for c in _KIDS):
+            out.add("kids")
+    if rtype == "bathroom":
+        doors = [d for d in view.spec.doors if room in d.rooms]
+        if len(doors) == 1:
+            other = next(r for r in doors[0].rooms if r != room)
+            if view.room_types[view.room_index[other]] == "bedroom":
+                out.add("ensuite")
+        if "bathtub" not in cats and "shower" not in cats:
+            out.add("powder")
+    if rtype in ("office", "living_room") and cats.count("bookshelf") >= 2:
+        out.add("library")
+    if rtype == "kitchen" and "dining_table" in cats:
+        out.add("eat_in")
+    if rtype == "entryway" and "bench" in cats and "shoe_rack" in cats:
+        out.add("mudroom")
+    if rtype in ("hallway", "entryway") and "stairs" in cats:
+        out.add("stair_hall")
+    if rtype == "office" and any(c in cats for c in _GYM):
+        out.add("gym")
+    if sum(c in cats for c in _MUSIC) >= 2:
+        out.add("music")
+    if "pool_table" in cats or "ping_pong_table" in cats:
+        out.add("games")
+    return out
+
+
+def _area(view: HouseView, room: str) -> float:
+    x0, y0, x1, y1 = view.rects[view.room_index[room]]
+    return float((x1 - x0) * (y1 - y0))
+
+
+def unique_role(view: HouseView, room: str, role: str) -> bool:
+    """Whether no other room of the house has ``role``."""
+    return all(role not in room_roles(view, r) for r in view.room_names if r != room)
 
 
 def _materials(view: HouseView, room: str) -> tuple[str, str]:
@@ -284,8 +360,17 @@ class _Writer:
         return f"{self.pick(('next', 'other', 'second'))} {word}" if other else word
 
     def room(self, v: Visit, describe: float = 0.0) -> str:
-        """The room of a visit, sometimes with a size word or an identifying feature."""
+        """The room of a visit, sometimes by its role, a size word or an identifying feature."""
         name = v.rooms[0]
+        roles = sorted(r for r in room_roles(self.view, name) if unique_role(self.view, name, r))
+        if roles and self.chance(0.5):
+            role = self.pick(roles)
+            word = self.pick(lx.ROOM_ROLE_NAMES[role])
+            if name not in self.mentions["rooms"]:
+                self.mentions["rooms"].append(name)
+            self.mentions["room_refs"].append({"room": name, "kind": "role", "role": role,
+                                               "phrase": word})
+            return word
         word = self.room_word(name)
         plain = word.split()[0] in ("next", "other", "second")
         if plain or not self.chance(describe * self.detail):
@@ -346,11 +431,25 @@ class _Writer:
     def _name(self, lm: Landmark, colour: str | None, ref: str = "path") -> str:
         """Name a landmark (noun, colour; sometimes a size word and where it stands)."""
         obj = self.view.objects[lm.obj_id]
-        name = self.pick(object_names(obj.category, colour))
+        info = object_info(self.view, lm.obj_id)
+        tpls = lx.VARIANT_NAMES.get((obj.category, info.get("variant", "")))
+        if tpls and self.chance(0.45 + 0.2 * self.detail):
+            cols = lx.COLOUR_NAMES.get(colour, (colour,)) if colour else ("",)
+            c = self.pick(cols)
+            name = self.pick(tpls).format(c=f"{c} " if c else "", n=self.pick(nouns(obj.category)))
+        else:
+            name = self.pick(object_names(obj.category, colour))
         attrs = object_attributes(self.view, lm.obj_id)
         rec: dict[str, Any] = {"id": lm.obj_id, "at": lm.at, "side": lm.side, "ref": ref,
                                "colour": colour is not None, "name": name}
         phrase = name
+        part = lx.FRAME_PART.get(obj.category)
+        if part and "frame" in info and " with " not in name and self.chance(0.3):
+            fw = self.pick(lx.FRAME_NAMES[info["frame"]])
+            rec["frame_words"] = fw
+            art = "a " if part in ("frame", "stand", "base") else ""
+            phrase = f"{phrase} with {art}{fw} {part}"
+            rec["place_ok"] = False
         sizes = sorted(attrs & set(lx.OBJECT_ATTR_WORDS))
         if sizes and self.chance(0.45 * self.detail) and not name.startswith("plant in"):
             key = self.pick(sizes)
@@ -358,7 +457,7 @@ class _Writer:
             rec.update(attr=key, attr_word=word)
             phrase = f"{word} {phrase}"
         places = sorted(attrs & set(lx.OBJECT_PLACE_WORDS))
-        if places and self.chance(0.3 * self.detail):
+        if places and rec.pop("place_ok", True) and self.chance(0.3 * self.detail):
             key = self.pick(places)
             word = self.pick(lx.OBJECT_PLACE_WORDS[key])
             rec.update(place=key, place_words=word)
@@ -388,7 +487,10 @@ class _Writer:
         if abs(t.angle) >= math.radians(110) and self.chance(0.5):
             self.mentions["turns"][-1]["sharp"] = True
             return self.pick(lx.SHARP).format(d=t.direction)
-        return self.pick(lx.TURN).format(d=t.direction)
+        turn = self.pick(lx.TURN).format(d=t.direction)
+        if self.chance(0.12):
+            turn = self.pick(("immediately ", "quickly ", "then ", "now ", "soon ")) + turn
+        return turn
 
     def distance(self, a: int, b: int) -> str:
         metres = path_distance(self.locs, a, b)
@@ -397,8 +499,18 @@ class _Writer:
         return phrase
 
     def door_noun(self, door_id: int) -> str:
+        """A word for a doorway; width words only where its width bears them out (recorded)."""
         door = next(d for d in self.view.spec.doors if d.door_id == door_id)
-        return self.pick(lx.WIDE_DOOR if door.width >= WIDE_DOOR else lx.DOOR)
+        if door.width >= WIDE_DOOR:
+            word = self.pick(lx.WIDE_DOOR)
+        elif door.width <= 0.85 + 1e-6 and self.chance(0.4):
+            word = self.pick(lx.NARROW_DOOR)
+        elif door.width >= 1.1 - 1e-6 and self.chance(0.4):
+            word = self.pick(lx.BROAD_DOOR)
+        else:
+            return self.pick(lx.DOOR)
+        self.mentions.setdefault("door_words", []).append([door_id, word])
+        return word
 
 
 # --------------------------------------------------------------------------- clauses
@@ -527,6 +639,15 @@ def _enter_clause(w: _Writer, v: Visit) -> Clause:
 
 def _through_clause(w: _Writer, v: Visit) -> Clause:
     room = w.room(v, describe=0.3)
+    if v.type == "hallway" and v.turns and w.chance(0.5):
+        t = v.turns[0]
+        if t.direction in ("left", "right"):
+            w.mentions["turns"].append({"at": t.at, "dir": t.direction})
+            return Clause(w.pick(("{a} the {r} as it turns {d}",
+                                  "{a} the {r} around the corner to the {d}",
+                                  "follow the {r} round the bend to the {d}",
+                                  "{a} the {r} and around the {d} bend")).format(
+                a=w.pick(lx.ALONG), r=room, d=t.direction))
     if v.type == "hallway":
         imp = f"{w.pick(lx.ALONG)} the {room}"
     else:
@@ -622,6 +743,11 @@ def _stop_clause(w: _Writer, entered: bool, with_side: bool) -> Clause:
         else:
             rel = w.pick(("next to", "beside", "by", "near", "close to", "alongside",
                           "right next to", "just by"))
+        if w.chance(0.25):
+            return Clause(w.pick(("your {g} is {r} the {p}", "the {g} is {r} the {p}",
+                                  "you'll finish {r} the {p}", "end your walk {r} the {p}",
+                                  "your {g} is right {r} the {p}")).format(
+                g=w.pick(lx.GOAL), r=rel, p=phrase))
         return Clause(f"{verb} {rel} the {phrase}")
     w.mentions["stop"] = {"kind": "room", "id": None, "room": last.rooms[0]}
     if entered:
@@ -663,8 +789,9 @@ def _join(parts: list[str], w: _Writer) -> str:
     text = parts[0]
     for k, p in enumerate(parts[1:], start=2):
         last = k == len(parts)
-        conn = w.pick((" and ", ", then ", ", and then ", " and then ", ", ") if last
-                      else (", then ", ", ", " and "))
+        conn = w.pick((" and ", ", then ", ", and then ", " and then ", ", ", ", and finally ",
+                       "; then ", " and afterwards ") if last
+                      else (", then ", ", ", " and ", "; "))
         text += conn + p
     return text
 
@@ -893,11 +1020,19 @@ def verify_mentions_v2(
         if obj is None:
             problems.append(f"landmark {m['id']}: no such object")
             continue
-        names = [n.lower() for n in object_names(obj.category, obj.colour if m["colour"] else None)]
+        info = object_info(view, obj.instance_id)
+        names = [n.lower() for n in object_names(
+            obj.category, obj.colour if m["colour"] else None, info.get("variant"))]
         if m["name"].lower() not in names:
             problems.append(f"landmark {m['id']}: {m['name']!r} does not name a {obj.category}")
         attrs = object_attributes(view, obj.instance_id)
         full = m["name"]
+        if "frame_words" in m:
+            part = lx.FRAME_PART.get(obj.category)
+            if part is None or m["frame_words"] not in lx.FRAME_NAMES.get(info.get("frame"), ()):
+                problems.append(f"landmark {m['id']}: has no {m['frame_words']!r} {part}")
+            art = "a " if part in ("frame", "stand", "base") else ""
+            full = f"{full} with {art}{m['frame_words']} {part}"
         if "attr" in m:
             if m["attr"] not in attrs or m["attr_word"] not in lx.OBJECT_ATTR_WORDS[m["attr"]]:
                 problems.append(f"landmark {m['id']}: is not {m['attr_word']!r}")
@@ -921,6 +1056,14 @@ def verify_mentions_v2(
             problems.append(f"room {name!r}: {word!r} not in the text")
     problems += _verify_room_refs(view, mentions.get("room_refs", []), low)
     problems += _verify_relations(view, locs, start_yaw, style, mentions)
+    widths = {d.door_id: d.width for d in view.spec.doors}
+    for door_id, word in mentions.get("door_words", []):
+        wdt = widths.get(door_id, 0.0)
+        ok = ((word in lx.WIDE_DOOR and wdt >= WIDE_DOOR)
+              or (word in lx.NARROW_DOOR and wdt <= 0.85 + 1e-6)
+              or (word in lx.BROAD_DOOR and wdt >= 1.1 - 1e-6))
+        if not ok or word not in low:
+            problems.append(f"door {door_id}: {word!r} does not fit its {wdt} m width")
     for d in mentions.get("distances", []):
         true = path_distance(locs, d["from"], d["to"])
         if abs(d["metres"] - true) > max(1.0, DISTANCE_TOLERANCE * true):
@@ -950,7 +1093,14 @@ def _verify_room_refs(view: HouseView, refs: list[dict[str, Any]], low: str) -> 
             continue
         rtype = view.room_types[view.room_index[name]]
         others = [r for r, t in zip(view.room_names, view.room_types) if t == rtype and r != name]
-        if ref["kind"] == "size":
+        if ref["kind"] == "role":
+            if ref["role"] not in room_roles(view, name) or not unique_role(view, name,
+                                                                             ref["role"]):
+                problems.append(f"room {name!r}: is not the one {ref['role']} room")
+            if ref["phrase"] not in lx.ROOM_ROLE_NAMES[ref["role"]] or ref["phrase"] not in low:
+                problems.append(f"room {name!r}: {ref['phrase']!r} not a {ref['role']} name "
+                                "in the text")
+        elif ref["kind"] == "size":
             if ref["attr"] not in room_attributes(view, name):
                 problems.append(f"room {name!r}: is not {ref['attr']}")
         elif ref["kind"] == "object":

@@ -86,7 +86,7 @@ COLOUR_NAMES: dict[str, tuple[str, ...]] = {
     "red": ("red", "bright red", "scarlet", "crimson", "cherry red"),
     "blue": ("blue", "royal blue", "cobalt", "cobalt blue", "deep blue"),
     "green": ("green", "grass green", "leaf green", "emerald", "emerald green"),
-    "yellow": ("yellow", "sunflower yellow", "lemon yellow", "golden yellow", "mustard"),
+    "yellow": ("yellow", "sunflower yellow", "lemon yellow", "golden yellow"),
     "white": ("white", "snow white", "bright white", "pure white"),
     "black": ("black", "jet black", "ebony", "pitch black"),
     "grey": ("grey", "gray", "mid grey", "ash grey", "dove grey"),
@@ -164,22 +164,29 @@ WALL_PHRASES: dict[str, tuple[str, ...]] = {
 
 #: Motion verbs and verb phrases, by what they take.
 MOVE = ("walk", "go", "head", "move", "proceed", "continue", "make your way", "carry on",
-        "keep going", "travel", "stroll", "advance", "press on", "keep walking")
+        "keep going", "travel", "stroll", "advance", "press on", "keep walking",
+    "wander", "amble", "venture", "stride", "saunter", "step")
 ENTER = ("enter", "go into", "walk into", "step into", "head into", "move into",
          "make your way into", "continue into", "come into", "proceed into", "pass into",
-         "get into", "slip into", "wander into")
+         "get into", "slip into", "wander into",
+    "duck into", "pop into", "head on into", "stroll into", "turn into")
 EXIT = ("exit", "leave", "walk out of", "go out of", "head out of", "step out of",
-        "get out of", "move out of", "make your way out of", "come out of", "depart")
+        "get out of", "move out of", "make your way out of", "come out of", "depart",
+    "walk out from", "head out from", "step outside")
 CROSS = ("walk through", "go through", "cross", "head through", "pass through",
          "move through", "make your way through", "walk across", "go across", "traverse",
-         "continue through", "cut through")
+         "continue through", "cut through",
+    "stroll through", "pass across", "walk straight through", "head across")
 ALONG = ("walk down", "go down", "head down", "follow", "walk along", "go along",
          "continue down", "proceed down", "move along", "travel down", "walk the length of",
-         "make your way down")
+         "make your way down",
+    "stroll down", "head along", "walk straight down", "follow along")
 PASS = ("pass", "walk past", "go past", "move past", "continue past", "head past", "walk by",
-        "go by", "pass by", "stroll past", "make your way past", "keep going past")
+        "go by", "pass by", "stroll past", "make your way past", "keep going past",
+    "skirt", "walk alongside", "walk beyond", "head beyond", "slip past")
 STOP = ("stop", "wait", "halt", "stand", "pause", "come to a stop", "come to a halt", "stay",
-        "remain", "finish", "end up")
+        "remain", "finish", "end up",
+    "stop walking", "come to rest", "stand still", "hold up", "stay put")
 TOWARD = ("toward", "towards", "in the direction of", "over to", "up to")
 
 #: Turn phrases; ``{d}`` is left or right.
@@ -258,3 +265,145 @@ MANNER = ("straight", "directly", "slowly", "carefully", "calmly", "steadily", "
 #: Words that open an instruction as people do.
 OPENERS = ("Okay, ", "Alright, ", "Ok, ", "So, ", "First, ", "To begin, ", "Please ",
            "Right, ", "Well, ", "Now, ", "To start, ", "Firstly, ", "Initially, ")
+
+#: Names of house-gen-v2's added palette colours.
+COLOUR_NAMES.update({
+    "navy": ("navy", "navy blue", "dark blue", "midnight blue"),
+    "teal": ("teal", "dark teal", "blue-green", "petrol blue"),
+    "maroon": ("maroon", "burgundy", "wine red", "oxblood"),
+    "olive": ("olive", "olive green", "khaki green", "moss green"),
+    "turquoise": ("turquoise", "aqua", "cyan", "bright turquoise"),
+    "coral": ("coral", "salmon", "salmon pink", "coral pink"),
+    "cream": ("cream", "ivory", "off-white", "eggshell"),
+    "charcoal": ("charcoal", "charcoal grey", "dark grey", "graphite"),
+    "lavender": ("lavender", "lilac", "pale purple", "mauve"),
+    "mint": ("mint", "mint green", "pale green", "pistachio"),
+    "mustard": ("mustard", "mustard yellow", "ochre", "dark yellow"),
+})
+COLOUR_NAMES["yellow"] = ("yellow", "sunflower yellow", "lemon yellow", "golden yellow",
+                          "canary yellow")
+
+#: Shape variants of house-gen-v2 furniture: ``{c}`` is the colour and a space (or nothing),
+#: ``{n}`` the noun.
+VARIANT_NAMES: dict[tuple[str, str], tuple[str, ...]] = {
+    ("bed", "platform"): ("{c}platform bed", "low {c}bed", "{c}bed on a low platform"),
+    ("bed", "panel"): ("{c}panel bed", "{c}bed with a footboard", "{c}bed with a tall headboard"),
+    ("bed", "four_poster"): ("{c}four-poster bed", "{c}canopy bed", "{c}bed with four posts"),
+    ("chair", "ladder_back"): ("{c}ladder-back chair", "{c}{n} with a ladder back"),
+    ("chair", "slat_back"): ("{c}slatted chair", "{c}spindle-back chair", "{c}{n} with slats"),
+    ("chair", "solid_back"): ("{c}{n} with a solid back", "{c}high-backed chair"),
+    ("sofa", "track_arm"): ("{c}{n} with square arms", "{c}boxy {n}"),
+    ("sofa", "rolled_arm"): ("{c}{n} with rolled arms", "{c}chesterfield", "{c}curved-arm {n}"),
+    ("sofa", "armless"): ("armless {c}{n}", "{c}{n} without arms", "{c}backless-armed {n}"),
+    ("armchair", "club"): ("{c}club chair", "{c}chunky armchair"),
+    ("armchair", "wingback"): ("{c}wingback chair", "{c}wing chair", "{c}high wingback"),
+    ("armchair", "slipper"): ("{c}slipper chair", "armless {c}{n}"),
+    ("dining_table", "round"): ("round {c}{n}", "{c}pedestal table", "circular {c}{n}"),
+    ("dining_table", "trestle"): ("{c}trestle table", "{c}farmhouse table"),
+    ("dining_table", "four_leg"): ("four-legged {c}{n}", "rectangular {c}{n}"),
+    ("coffee_table", "round"): ("round {c}{n}", "circular {c}{n}"),
+    ("coffee_table", "trestle"): ("{c}{n} on trestles",),
+    ("coffee_table", "four_leg"): ("rectangular {c}{n}", "oblong {c}{n}"),
+    ("side_table", "round"): ("round {c}{n}", "little round {c}{n}"),
+    ("side_table", "four_leg"): ("square {c}{n}",),
+    ("lamp", "drum_shade"): ("{c}{n} with a drum shade", "{c}shaded {n}"),
+    ("lamp", "arc"): ("{c}arc lamp", "{c}arching {n}", "{c}curved {n}"),
+    ("lamp", "tripod"): ("{c}tripod lamp", "{c}{n} on three legs"),
+    ("desk", "pedestal"): ("{c}{n} with drawers", "{c}pedestal desk"),
+    ("desk", "open_legs"): ("{c}{n} on four legs", "{c}open desk"),
+    ("bookshelf", "with_doors"): ("{c}{n} with cupboard doors", "{c}glass-door bookcase"),
+    ("bookshelf", "ladder"): ("{c}ladder shelf", "{c}stepped {n}"),
+    ("ottoman", "round"): ("round {c}{n}", "{c}drum ottoman"),
+    ("ottoman", "square"): ("square {c}{n}", "{c}cube ottoman"),
+}
+#: Names of the house-gen-v2 frame materials.
+FRAME_NAMES: dict[str, tuple[str, ...]] = {
+    "oak": ("oak", "light oak", "oak wood"),
+    "walnut": ("walnut", "dark walnut", "dark wooden"),
+    "pine": ("pine", "pale pine", "light wooden"),
+    "black_metal": ("black metal", "wrought iron", "black iron"),
+    "steel": ("steel", "chrome", "stainless steel", "silver metal"),
+    "brass": ("brass", "polished brass", "gold coloured"),
+    "white_painted": ("white painted", "painted white", "whitewashed"),
+}
+#: What the frame material is said of, per category ("legs", "frame", "handles", "base").
+FRAME_PART: dict[str, str] = {
+    "chair": "legs", "dining_table": "legs", "coffee_table": "legs", "side_table": "legs",
+    "desk": "legs", "sofa": "legs", "armchair": "legs", "stool": "legs", "console_table": "legs",
+    "tv_stand": "legs", "bed": "frame", "lamp": "stand", "cabinet": "handles",
+    "sideboard": "handles", "filing_cabinet": "handles",
+}
+
+NOUNS.update({
+    "exercise_bike": ("exercise bike", "stationary bike", "spin bike"),
+    "treadmill": ("treadmill", "running machine"),
+    "pool_table": ("pool table", "billiard table", "snooker table"),
+    "ping_pong_table": ("ping pong table", "table tennis table"),
+    "guitar": ("guitar", "acoustic guitar", "guitar on its stand"),
+    "drum_kit": ("drum kit", "drum set", "set of drums"),
+    "grandfather_clock": ("grandfather clock", "longcase clock", "pendulum clock"),
+    "bar_cart": ("bar cart", "drinks trolley", "serving cart"),
+    "wine_rack": ("wine rack", "bottle rack"),
+    "easel": ("easel", "painting easel", "artist's easel"),
+    "standing_fan": ("standing fan", "floor fan", "electric fan", "pedestal fan"),
+    "water_cooler": ("water cooler", "water dispenser"),
+    "speaker": ("speaker", "loudspeaker", "floor speaker"),
+    "air_purifier": ("air purifier", "air filter"),
+    "vacuum_cleaner": ("vacuum cleaner", "vacuum", "hoover"),
+    "printer": ("printer", "printer stand"),
+    "bird_cage": ("bird cage", "birdcage", "parrot cage"),
+    "dog_bed": ("dog bed", "pet bed", "dog basket"),
+    "cat_tree": ("cat tree", "scratching post", "cat tower"),
+    "recliner": ("recliner", "reclining chair", "recliner chair"),
+    "chaise_longue": ("chaise longue", "daybed", "chaise lounge"),
+    "rocking_chair": ("rocking chair", "rocker"),
+    "suitcase": ("suitcase", "piece of luggage", "travel case"),
+    "step_ladder": ("stepladder", "step ladder", "folding ladder"),
+    "drying_rack": ("drying rack", "clothes airer", "clothes horse"),
+    "magazine_rack": ("magazine rack", "newspaper rack"),
+    "log_basket": ("log basket", "firewood basket", "basket of logs"),
+    "plant_stand": ("plant stand", "flower stand"),
+    "rocking_horse": ("rocking horse", "toy horse"),
+    "dollhouse": ("dollhouse", "doll's house", "toy house"),
+    "punching_bag": ("punching bag", "boxing bag", "heavy bag"),
+    "record_player": ("record player", "turntable", "gramophone"),
+    "statue": ("statue", "sculpture", "stone bust"),
+})
+VARIANT_NAMES.update({
+    ("painting", "sky"): ("{c}painting of a blue sky", "{c}cloudscape", "{c}sky painting"),
+    ("painting", "sea"): ("{c}seascape", "{c}painting of the sea", "{c}ocean painting"),
+    ("painting", "meadow"): ("{c}landscape painting", "{c}painting of a green meadow",
+                             "{c}countryside painting"),
+    ("painting", "sunset"): ("{c}sunset painting", "{c}painting of a sunset"),
+    ("painting", "desert"): ("{c}desert painting", "{c}painting of sand dunes"),
+    ("painting", "night"): ("{c}night scene", "{c}painting of the night sky",
+                            "{c}dark painting"),
+    ("window", "two_pane"): ("{c}double window", "{c}{n} with two panes", "{c}casement window"),
+    ("window", "four_pane"): ("{c}four-pane window", "{c}{n} with a cross frame",
+                              "{c}divided window"),
+    ("window", "single_pane"): ("{c}picture window", "{c}single-pane window", "{c}large window"),
+})
+
+#: Names for rooms by a role their contents or place give them (see ``room_roles``).
+ROOM_ROLE_NAMES: dict[str, tuple[str, ...]] = {
+    "master": ("master bedroom", "main bedroom", "primary bedroom", "biggest bedroom"),
+    "nursery": ("nursery", "baby's room", "baby room"),
+    "kids": ("kids' room", "children's room", "child's bedroom", "playroom"),
+    "ensuite": ("en-suite", "en-suite bathroom", "ensuite", "attached bathroom"),
+    "powder": ("powder room", "half bath", "guest toilet", "cloakroom"),
+    "library": ("library", "reading room", "book room"),
+    "eat_in": ("eat-in kitchen", "kitchen-diner", "kitchen with the dining table"),
+    "mudroom": ("mudroom", "boot room"),
+    "stair_hall": ("stair hall", "hall with the staircase", "stairwell"),
+    "gym": ("home gym", "workout room", "exercise room"),
+    "music": ("music room", "music corner"),
+    "games": ("games room", "game room", "billiard room"),
+}
+
+#: Door words that claim a width: narrow (≤ 0.85 m), wide (≥ 1.1 m; "archway"-like ones
+#: are in WIDE_DOOR, ≥ 1.3 m).
+NARROW_DOOR = ("narrow doorway", "narrow door", "small doorway", "slim doorway")
+BROAD_DOOR = ("wide doorway", "broad doorway", "generous doorway")
+#: Ways of naming where the walk ends.
+GOAL = ("destination", "goal", "end point", "endpoint", "final spot", "stopping point",
+        "target", "finishing point")

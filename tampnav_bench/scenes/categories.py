@@ -21,6 +21,12 @@ OBJECT_CLASSES = (
     "window", "stairs", "fireplace", "radiator", "ottoman", "stool", "filing_cabinet",
     "umbrella_stand", "console_table", "aquarium", "globe", "floor_cushion", "crib",
     "toy_chest", "ironing_board", "kitchen_island", "sideboard", "display_cabinet",
+    "exercise_bike", "treadmill", "pool_table", "ping_pong_table", "guitar", "drum_kit",
+    "grandfather_clock", "bar_cart", "wine_rack", "easel", "standing_fan", "water_cooler",
+    "speaker", "air_purifier", "vacuum_cleaner", "printer", "bird_cage", "dog_bed", "cat_tree",
+    "recliner", "chaise_longue", "rocking_chair", "suitcase", "step_ladder", "drying_rack",
+    "magazine_rack", "log_basket", "plant_stand", "rocking_horse", "dollhouse", "punching_bag",
+    "record_player", "statue",
 )  # fmt: skip
 
 SEMANTIC_CLASSES = ("background", *STRUCTURE_CLASSES, *OBJECT_CLASSES)

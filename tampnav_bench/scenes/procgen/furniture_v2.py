@@ -544,23 +544,31 @@ def _wall_panel(kind: str) -> BuilderV2:
                     box(hx + 0.005, hx + 0.01, -0.01, hy * 0.5, z0 + h * 0.48, z0 + h * 0.52,
                         DARK)], {}
         inner = {"window": (0.70, 0.84, 0.95), "mirror": (0.78, 0.84, 0.86)}.get(kind)
+        info: Info = {}
         if inner is None:
-            inner = CANVAS[int(rng.integers(len(CANVAS)))]
+            scene = int(rng.integers(len(CANVAS)))
+            inner = CANVAS[scene]
+            info["variant"] = CANVAS_SCENES[scene]
         parts = [box(-hx, hx, -hy, hy, z0, z0 + fr, c), box(-hx, hx, -hy, hy, z0 + h - fr,
                                                             z0 + h, c),
                  box(-hx, hx, -hy, -hy + fr, z0, z0 + h, c), box(-hx, hx, hy - fr, hy, z0, z0 + h,
                                                                  c),
                  box(-hx, hx - 0.01, -hy + fr, hy - fr, z0 + fr, z0 + h - fr, inner)]
         if kind == "window":
-            parts += [box(-hx, hx + 0.01, -0.02, 0.02, z0, z0 + h, c),
-                      box(-hx, hx + 0.05, -hy - 0.05, hy + 0.05, z0 - 0.04, z0, c)]
+            panes = _pick(rng, ("two_pane", "four_pane", "single_pane"))
+            info["variant"] = panes
+            if panes != "single_pane":
+                parts.append(box(-hx, hx + 0.01, -0.02, 0.02, z0, z0 + h, c))
+            if panes == "four_pane":
+                parts.append(box(-hx, hx + 0.01, -hy, hy, z0 + h / 2 - 0.02, z0 + h / 2 + 0.02, c))
+            parts.append(box(-hx, hx + 0.05, -hy - 0.05, hy + 0.05, z0 - 0.04, z0, c))
         if kind == "painting":
             for i in range(3):
                 sub = f1.PROPS[int(rng.integers(len(f1.PROPS)))]
                 y = -hy + fr + (i + 0.5) * (w - 2 * fr) / 3
                 parts.append(box(hx - 0.01, hx, y - 0.08, y + 0.08, z0 + h * 0.3, z0 + h * 0.3
                                  + 0.1 + 0.1 * i, sub))
-        return [_no_collide(p) for p in parts], {}
+        return [_no_collide(p) for p in parts], info
 
     return build
 
@@ -570,10 +578,273 @@ CANVAS: tuple[RGB, ...] = ((0.55, 0.72, 0.88), (0.16, 0.36, 0.52), (0.46, 0.62, 
                            (0.80, 0.46, 0.36), (0.88, 0.80, 0.60), (0.12, 0.14, 0.26))
 
 
+#: What each canvas colour depicts (instructions may say "the painting of the sea").
+CANVAS_SCENES = ("sky", "sea", "meadow", "sunset", "desert", "night")
+
+
 def _no_collide(p: Part) -> Part:
     from dataclasses import replace
 
     return replace(p, collide=False)
+
+
+# --------------------------------------------------------------------------- more categories
+# Simple part-built shapes for less common household objects (each reads as its kind at
+# 280 px: a frame, a body, the one feature that identifies it).
+
+
+def _exercise_bike(w, d, h, c, rng):  # noqa: ANN001, ANN202 - same signature as the others
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -0.05, 0.05, 0.0, 0.06, DARK), box(-0.05, 0.05, -0.04, 0.04, 0.06, 0.8,
+                                                            c),
+            box(-0.15, 0.05, -0.12, 0.12, 0.8, 0.86, DARK), box(hx - 0.12, hx - 0.06, -0.03,
+                                                                0.03, 0.06, h, c),
+            box(hx - 0.15, hx - 0.03, -0.2, 0.2, h - 0.04, h, DARK),
+            cyl(0.15, 0.0, 0.2, 0.15, 0.2, METAL)], {}
+
+
+def _treadmill(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.0, 0.18, c), box(-hx + 0.05, hx - 0.05, -hy + 0.08, hy - 0.08,
+                                                     0.18, 0.2, DARK),
+            *[box(x - 0.03, x + 0.03, y - 0.03, y + 0.03, 0.18, h - 0.1, c)
+              for x, y in ((hx - 0.1, -hy + 0.05), (hx - 0.1, hy - 0.05))],
+            box(hx - 0.2, hx, -hy, hy, h - 0.1, h, SCREEN)], {}
+
+
+def _game_table(w, d, h, c, rng, net=False):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    felt = (0.1, 0.42, 0.2) if not net else (0.1, 0.3, 0.55)
+    parts = [box(-hx, hx, -hy, hy, h - 0.1, h - 0.03, c), box(-hx + 0.06, hx - 0.06, -hy + 0.06,
+                                                              hy - 0.06, h - 0.03, h, felt),
+             *legs(hx, hy, h - 0.1, 0.1, c, 0.05)]
+    if net:
+        parts.append(box(-hx, hx, -0.01, 0.01, h, h + 0.15, LINEN))
+    else:
+        parts += [box(-hx, hx, y - 0.04, y + 0.04, h, h + 0.03, shade(c, 0.8)) for y in (-hy, hy)]
+    return parts, {}
+
+
+def _ping_pong(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    return _game_table(w, d, h, c, rng, net=True)
+
+
+def _guitar(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    return [box(-0.1, 0.1, -0.1, 0.1, 0.0, 0.05, DARK), cyl(0.0, 0.0, w / 2 - 0.02, 0.1, 0.45, c),
+            cyl(0.0, 0.0, w / 2 - 0.08, 0.45, 0.65, c),
+            box(-0.025, 0.025, -0.025, 0.025, 0.65, h, DARK)], {}
+
+
+def _drum_kit(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [cyl(0.0, 0.0, 0.28, 0.0, 0.56, c), cyl(hx - 0.2, -hy + 0.2, 0.18, 0.4, 0.65, c),
+            cyl(hx - 0.2, hy - 0.2, 0.18, 0.4, 0.65, c), cyl(-hx + 0.2, hy - 0.15, 0.02, 0.0, h, METAL),
+            cyl(-hx + 0.2, hy - 0.15, 0.2, h, h + 0.01, (0.8, 0.66, 0.2)),
+            cyl(-hx + 0.15, -hy + 0.15, 0.15, 0.0, 0.5, DARK)], {}
+
+
+def _grandfather_clock(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.0, 0.3, c), box(-hx + 0.03, hx - 0.03, -hy + 0.05, hy - 0.05,
+                                                    0.3, h - 0.45, c),
+            box(hx - 0.03, hx - 0.02, -hy + 0.1, hy - 0.1, 0.5, h - 0.6, GLASS),
+            box(-hx, hx, -hy, hy, h - 0.45, h, c),
+            box(hx, hx + 0.01, -hy + 0.05, hy - 0.05, h - 0.4, h - 0.08, PORCELAIN)], {}
+
+
+def _cart(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    fname, fc = _frame(rng, METAL_FRAMES)
+    parts = [*legs(hx, hy, h, 0.025, fc, 0.01)]
+    for z in (0.2, h - 0.02):
+        parts.append(box(-hx, hx, -hy, hy, z - 0.02, z, c))
+    parts += [cyl(0.0, y, 0.035, h, h + 0.3, (0.3, 0.12, 0.15)) for y in (-0.12, 0.0, 0.12)]
+    return parts, {"frame": fname}
+
+
+def _wine_rack(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    parts = [box(-hx, hx, y - 0.02, y + 0.02, 0.0, h, c) for y in (-hy + 0.02, hy - 0.02)]
+    for z in np.linspace(0.1, h - 0.05, 5):
+        parts.append(box(-hx, hx, -hy, hy, z - 0.02, z, c))
+        parts += [box(-hx + 0.02, hx, y - 0.035, y + 0.035, z, z + 0.07, (0.2, 0.3, 0.15))
+                  for y in np.linspace(-hy + 0.1, hy - 0.1, 4)]
+    return parts, {}
+
+
+def _easel(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    return [box(0.1, 0.14, -w / 2, -w / 2 + 0.04, 0.0, h, c), box(0.1, 0.14, w / 2 - 0.04, w / 2,
+                                                                  0.0, h, c),
+            box(-0.12, -0.08, -0.02, 0.02, 0.0, h - 0.1, c),
+            box(0.14, 0.17, -w / 2 + 0.05, w / 2 - 0.05, 0.9, h - 0.15, CANVAS[0])], {}
+
+
+def _upright(feature: str):  # noqa: ANN202 - builder factory
+    """Tall narrow things: water coolers, speakers, air purifiers, vacuum cleaners, fans."""
+
+    def build(w, d, h, c, rng):  # noqa: ANN001, ANN202
+        hx, hy = d / 2, w / 2
+        if feature == "fan":
+            return [cyl(0, 0, hx, 0.0, 0.04, c), cyl(0, 0, 0.02, 0.04, h - 0.25, METAL),
+                    box(-0.05, 0.05, -hy, hy, h - 0.45, h, c),
+                    box(0.05, 0.07, -hy + 0.03, hy - 0.03, h - 0.42, h - 0.03, GLASS)], {}
+        if feature == "cooler":
+            return [box(-hx, hx, -hy, hy, 0.0, h - 0.4, c), cyl(0, 0, hy - 0.02, h - 0.4, h,
+                                                              WATER)], {}
+        if feature == "speaker":
+            return [box(-hx, hx, -hy, hy, 0.0, h, c),
+                    box(hx, hx + 0.01, -hy * 0.6, hy * 0.6, h * 0.55, h * 0.8, DARK),
+                    box(hx, hx + 0.01, -hy * 0.6, hy * 0.6, h * 0.15, h * 0.45, DARK)], {}
+        if feature == "vacuum":
+            return [box(-hx, hx, -hy, hy, 0.0, 0.3, c), box(-0.03, 0.03, -0.03, 0.03, 0.3, h, DARK),
+                    box(-0.06, 0.06, -0.1, 0.1, h - 0.04, h, DARK)], {}
+        return [box(-hx, hx, -hy, hy, 0.0, h, c), box(hx, hx + 0.01, -hy + 0.03, hy - 0.03,
+                                                      h - 0.15, h - 0.05, DARK)], {}
+
+    return build
+
+
+def _printer(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [*legs(hx, hy, h - 0.3, 0.04, DARK, 0.01), box(-hx, hx, -hy, hy, h - 0.32, h - 0.3,
+                                                          DARK),
+            box(-hx + 0.03, hx - 0.03, -hy + 0.03, hy - 0.03, h - 0.3, h, c),
+            box(hx - 0.05, hx, -hy + 0.08, hy - 0.08, h - 0.15, h - 0.12, LINEN)], {}
+
+
+def _cage(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    r = w / 2
+    parts = [cyl(0, 0, 0.2, 0.0, 0.04, DARK), cyl(0, 0, 0.02, 0.04, 0.9, DARK),
+             cyl(0, 0, r, 0.9, 0.93, c), cyl(0, 0, r * 0.6, h - 0.05, h, c)]
+    for a in np.linspace(0, 2 * np.pi, 8, endpoint=False):
+        parts.append(box(r * 0.9 * np.cos(a) - 0.008, r * 0.9 * np.cos(a) + 0.008,
+                         r * 0.9 * np.sin(a) - 0.008, r * 0.9 * np.sin(a) + 0.008, 0.93, h - 0.03,
+                         c))
+    return parts, {}
+
+
+def _pet_bed(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.0, 0.08, c), box(-hx, -hx + 0.1, -hy, hy, 0.08, h, c),
+            box(-hx, hx, -hy, -hy + 0.1, 0.08, h, c), box(-hx, hx, hy - 0.1, hy, 0.08, h, c),
+            box(-hx + 0.1, hx, -hy + 0.1, hy - 0.1, 0.08, 0.14, LINEN)], {}
+
+
+def _cat_tree(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.0, 0.04, c), cyl(0, 0, 0.06, 0.04, h - 0.04, (0.8, 0.7, 0.5)),
+            box(-hx * 0.8, hx * 0.8, -hy * 0.8, hy * 0.8, h * 0.5, h * 0.5 + 0.04, c),
+            box(-hx, hx, -hy, hy, h - 0.04, h, c)], {}
+
+
+def _recliner(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.05, 0.45, c), box(-hx, -hx + 0.25, -hy, hy, 0.45, h,
+                                                      shade(c, 0.9)),
+            box(-hx, hx, -hy, -hy + 0.16, 0.45, 0.68, shade(c, 0.9)),
+            box(-hx, hx, hy - 0.16, hy, 0.45, 0.68, shade(c, 0.9)),
+            box(hx - 0.02, hx + 0.3, -hy + 0.18, hy - 0.18, 0.25, 0.35, c),
+            box(-hx + 0.25, hx, -hy + 0.16, hy - 0.16, 0.45, 0.55, shade(c, 1.1))], {}
+
+
+def _chaise(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    fname, fc = _frame(rng, ("oak", "walnut", "brass", "black_metal"))
+    return [box(-hx, hx, -hy, hy, 0.1, 0.42, c), *legs(hx, hy, 0.1, 0.05, fc, 0.03),
+            box(-hx, hx, -hy, -hy + 0.45, 0.42, h, shade(c, 0.9)),
+            box(-hx, -hx + 0.15, -hy, hy * 0.3, 0.42, 0.62, shade(c, 0.9))], {"frame": fname}
+
+
+def _rocking_chair(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    parts = [box(-hx, hx, y - 0.02, y + 0.02, 0.0, 0.05, c) for y in (-hy + 0.03, hy - 0.03)]
+    parts += [box(x - 0.02, x + 0.02, y - 0.02, y + 0.02, 0.05, 0.45, c)
+              for x in (-hx + 0.12, hx - 0.12) for y in (-hy + 0.03, hy - 0.03)]
+    parts += [box(-hx + 0.1, hx - 0.1, -hy, hy, 0.43, 0.47, c),
+              box(-hx + 0.1, -hx + 0.14, -hy, hy, 0.47, h, c)]
+    parts += [box(-hx + 0.1, -hx + 0.13, y - 0.012, y + 0.012, 0.47, h - 0.05, shade(c, 0.8))
+              for y in np.linspace(-hy + 0.08, hy - 0.08, 5)]
+    return parts, {}
+
+
+def _suitcase(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.05, h, c), box(-0.02, 0.02, -0.08, 0.08, h, h + 0.04, DARK),
+            *[cyl(x, y, 0.03, 0.0, 0.05, DARK) for x in (-hx + 0.04, hx - 0.04)
+              for y in (-hy + 0.04, hy - 0.04)]], {}
+
+
+def _ladder(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    parts = [box(-hx, -hx + 0.04, y - 0.02, y + 0.02, 0.0, h, c) for y in (-hy + 0.02, hy - 0.02)]
+    parts += [box(hx - 0.04, hx, y - 0.02, y + 0.02, 0.0, h - 0.1, c)
+              for y in (-hy + 0.02, hy - 0.02)]
+    parts += [box(-hx, hx, -hy, hy, z - 0.02, z, c) for z in np.linspace(0.3, h - 0.05, 4)]
+    return parts, {}
+
+
+def _drying_rack(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    parts = [box(-hx, -hx + 0.03, y - 0.015, y + 0.015, 0.0, h, c) for y in (-hy, hy)]
+    parts += [box(hx - 0.03, hx, y - 0.015, y + 0.015, 0.0, h, c) for y in (-hy, hy)]
+    parts += [box(-hx, hx, -hy, hy, z - 0.01, z, c) for z in (h * 0.6, h - 0.01)]
+    parts.append(box(-hx * 0.6, hx * 0.6, -hy + 0.1, -hy + 0.4, h * 0.35, h - 0.02, LINEN))
+    return parts, {}
+
+
+def _rack_small(w, d, h, c, rng):  # noqa: ANN001, ANN202 - magazine racks, log baskets
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.0, 0.05, c),
+            box(-hx, -hx + 0.03, -hy, hy, 0.05, h, c), box(hx - 0.03, hx, -hy, hy, 0.05, h, c),
+            box(-hx + 0.03, hx - 0.03, -hy + 0.05, hy - 0.05, 0.05, h * 0.8, shade(c, 0.7))], {}
+
+
+def _plant_stand(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    r = w / 2
+    leaf = f1.LEAF[int(rng.integers(len(f1.LEAF)))]
+    return [*[box(x - 0.015, x + 0.015, y - 0.015, y + 0.015, 0.0, h - 0.4, c)
+              for x, y in ((r * 0.6, 0), (-r * 0.3, r * 0.5), (-r * 0.3, -r * 0.5))],
+            cyl(0, 0, r, h - 0.42, h - 0.4, c), cyl(0, 0, r * 0.55, h - 0.4, h - 0.25, PORCELAIN),
+            cyl(0, 0, r * 0.9, h - 0.25, h, leaf)], {}
+
+
+def _rocking_horse(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, -hx + 0.04, -hy, hy, 0.0, 0.05, c), box(hx - 0.04, hx, -hy, hy, 0.0, 0.05, c),
+            box(-0.08, 0.08, -hy + 0.1, hy - 0.1, 0.3, 0.5, c),
+            box(-0.06, 0.06, hy - 0.2, hy - 0.05, 0.5, h, c),
+            *[box(-hx + 0.05, hx - 0.05, y - 0.02, y + 0.02, 0.05, 0.3, c)
+              for y in (-hy + 0.2, hy - 0.2)]], {}
+
+
+def _dollhouse(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.0, h * 0.7, c),
+            box(-hx, hx, -hy * 0.7, hy * 0.7, h * 0.7, h, (0.6, 0.2, 0.15)),
+            *[box(hx, hx + 0.01, y - 0.05, y + 0.05, z, z + 0.1, GLASS) for y in (-hy * 0.5, hy * 0.5)
+              for z in (h * 0.15, h * 0.45)]], {}
+
+
+def _punching_bag(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    r = w / 2
+    return [cyl(0, 0, r, 0.0, 0.05, DARK), cyl(0, 0, 0.03, 0.05, h - 0.95, METAL),
+            cyl(0, 0, r * 0.6, h - 0.95, h, c)], {}
+
+
+def _record_player(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    hx, hy = d / 2, w / 2
+    return [box(-hx, hx, -hy, hy, 0.0, h - 0.12, c), *legs(hx, hy, 0.1, 0.03, DARK, 0.02),
+            box(-hx, hx, -hy, hy, h - 0.12, h - 0.02, DARK), cyl(0, -0.05, 0.15, h - 0.02, h, SCREEN)
+            ], {}
+
+
+def _statue(w, d, h, c, rng):  # noqa: ANN001, ANN202
+    r = w / 2
+    return [box(-r, r, -r, r, 0.0, h * 0.55, STONE2), cyl(0, 0, r * 0.55, h * 0.55, h * 0.85, c),
+            cyl(0, 0, r * 0.35, h * 0.85, h, c)], {}
+
+
+STONE2: RGB = (0.82, 0.8, 0.76)
 
 
 # --------------------------------------------------------------------------- recipes
@@ -654,6 +925,62 @@ RECIPES_V2: dict[str, RecipeV2] = {
                       square=True),
     "stairs": RecipeV2((2.6, 3.0), (0.9, 1.0), (2.3, 2.4), ("brown", "white", "grey", "cream",
                                                            "charcoal"), _stairs),
+    "exercise_bike": RecipeV2((0.5, 0.55), (1.0, 1.1), (1.1, 1.2), ("black", "grey", "red",
+                                                                   "white"), _exercise_bike),
+    "treadmill": RecipeV2((0.8, 0.9), (1.7, 1.9), (1.3, 1.4), ("black", "grey"), _treadmill),
+    "pool_table": RecipeV2((2.2, 2.5), (1.2, 1.35), (0.78, 0.8), ("brown", "black", "maroon"),
+                           _game_table),
+    "ping_pong_table": RecipeV2((2.2, 2.4), (1.3, 1.4), (0.76, 0.78), ("black", "grey", "navy"),
+                                _ping_pong),
+    "guitar": RecipeV2((0.38, 0.4), (0.38, 0.4), (1.0, 1.05), ("brown", "black", "red", "cream"),
+                       _guitar, square=True),
+    "drum_kit": RecipeV2((1.2, 1.4), (1.0, 1.2), (0.9, 1.0), ("red", "black", "blue", "white"),
+                         _drum_kit),
+    "grandfather_clock": RecipeV2((0.45, 0.5), (0.3, 0.34), (1.9, 2.1), ("brown", "black",
+                                                                         "maroon"),
+                                  _grandfather_clock),
+    "bar_cart": RecipeV2((0.7, 0.8), (0.4, 0.45), (0.8, 0.85), ("black", "white", "grey", "navy",
+                                                               "teal"), _cart),
+    "wine_rack": RecipeV2((0.6, 0.8), (0.3, 0.32), (0.9, 1.2), WOODY2, _wine_rack),
+    "easel": RecipeV2((0.6, 0.7), (0.5, 0.55), (1.6, 1.75), ("brown", "beige", "black"), _easel),
+    "standing_fan": RecipeV2((0.45, 0.5), (0.35, 0.4), (1.2, 1.35), ("white", "black", "grey",
+                                                                     "mint"), _upright("fan")),
+    "water_cooler": RecipeV2((0.32, 0.35), (0.32, 0.35), (1.3, 1.4), ("white", "grey"),
+                             _upright("cooler"), square=True),
+    "speaker": RecipeV2((0.25, 0.3), (0.25, 0.3), (0.9, 1.1), ("black", "brown", "white"),
+                        _upright("speaker")),
+    "air_purifier": RecipeV2((0.3, 0.35), (0.25, 0.3), (0.6, 0.75), ("white", "grey", "black"),
+                             _upright("purifier")),
+    "vacuum_cleaner": RecipeV2((0.3, 0.35), (0.3, 0.35), (1.0, 1.1), ("red", "yellow", "purple",
+                                                                      "grey"),
+                               _upright("vacuum")),
+    "printer": RecipeV2((0.5, 0.6), (0.45, 0.5), (0.9, 1.0), ("grey", "black", "white"), _printer),
+    "bird_cage": RecipeV2((0.45, 0.5), (0.45, 0.5), (1.6, 1.8), ("white", "black", "grey"),
+                          _cage, square=True),
+    "dog_bed": RecipeV2((0.7, 0.9), (0.6, 0.7), (0.22, 0.28), SOFT2, _pet_bed),
+    "cat_tree": RecipeV2((0.5, 0.6), (0.5, 0.6), (1.2, 1.5), ("beige", "grey", "brown", "cream"),
+                         _cat_tree),
+    "recliner": RecipeV2((0.85, 0.95), (0.9, 1.0), (1.0, 1.05), ALL2, _recliner),
+    "chaise_longue": RecipeV2((1.6, 1.8), (0.7, 0.8), (0.8, 0.85), SOFT2, _chaise),
+    "rocking_chair": RecipeV2((0.55, 0.6), (0.8, 0.9), (1.0, 1.1), WOODY2, _rocking_chair),
+    "suitcase": RecipeV2((0.45, 0.5), (0.26, 0.3), (0.65, 0.75), ALL2, _suitcase),
+    "step_ladder": RecipeV2((0.45, 0.5), (0.6, 0.7), (1.1, 1.3), ("grey", "white", "orange"),
+                            _ladder),
+    "drying_rack": RecipeV2((0.9, 1.1), (0.5, 0.6), (0.9, 1.0), ("white", "grey"), _drying_rack),
+    "magazine_rack": RecipeV2((0.4, 0.45), (0.3, 0.32), (0.45, 0.5), WOODY2, _rack_small),
+    "log_basket": RecipeV2((0.45, 0.55), (0.35, 0.4), (0.4, 0.45), ("brown", "beige", "black"),
+                           _rack_small),
+    "plant_stand": RecipeV2((0.4, 0.45), (0.4, 0.45), (1.2, 1.4), WOODY2, _plant_stand,
+                            square=True),
+    "rocking_horse": RecipeV2((0.35, 0.4), (0.9, 1.0), (0.8, 0.9), ("brown", "white", "red"),
+                              _rocking_horse),
+    "dollhouse": RecipeV2((0.8, 0.9), (0.4, 0.45), (0.9, 1.0), ("pink", "white", "cream",
+                                                               "lavender"), _dollhouse),
+    "punching_bag": RecipeV2((0.55, 0.6), (0.55, 0.6), (1.9, 2.0), ("red", "black", "blue"),
+                             _punching_bag, square=True),
+    "record_player": RecipeV2((0.7, 0.8), (0.42, 0.45), (0.7, 0.75), WOODY2, _record_player),
+    "statue": RecipeV2((0.4, 0.5), (0.4, 0.5), (1.4, 1.7), ("white", "grey", "black", "brown"),
+                       _statue, square=True),
     "window": RecipeV2((0.9, 1.5), (0.06, 0.06), (1.1, 1.3), FRAME_COLOURS, _wall_panel("window")),
     "painting": RecipeV2((0.5, 1.1), (0.04, 0.04), (0.4, 0.8), FRAME_COLOURS,
                          _wall_panel("painting")),
