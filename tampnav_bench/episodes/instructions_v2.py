@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from tampnav_bench.episodes import lexicon_v2 as lx
+from tampnav_bench.episodes.frames import wrap_angle
 from tampnav_bench.episodes.instructions import (
     DoorRef,
     HouseView,
@@ -42,6 +43,7 @@ from tampnav_bench.episodes.instructions import (
     Visit,
     bearing_to,
     describe_path,
+    heading_at,
     side_of,
     tokenize,
     verify_mentions,
@@ -333,6 +335,20 @@ class _Writer:
             "room_words": [], "relations": [], "room_refs": [], "distances": [],
         }
 
+    def snapshot(self) -> dict[str, Any]:
+        """The lengths of the mention lists (and the stop), to undo a dropped clause."""
+        return {k: (len(v) if isinstance(v, list) else v) for k, v in self.mentions.items()}
+
+    def restore(self, snap: dict[str, Any]) -> None:
+        """Forget every mention recorded since ``snap``."""
+        for k in list(self.mentions):
+            if k not in snap:
+                del self.mentions[k]
+            elif isinstance(self.mentions[k], list):
+                del self.mentions[k][snap[k]:]
+            else:
+                self.mentions[k] = snap[k]
+
     def pick(self, options: tuple[str, ...] | list[str]) -> str:
         return options[int(self.rng.integers(len(options)))]
 
@@ -450,6 +466,13 @@ class _Writer:
             art = "a " if part in ("frame", "stand", "base") else ""
             phrase = f"{phrase} with {art}{fw} {part}"
             rec["place_ok"] = False
+        feats = lx.FEATURES.get(obj.category)
+        if (feats and "frame_words" not in rec and " with " not in name
+                and self.chance(0.25 * self.detail + 0.1)):
+            feat = self.pick(feats)
+            rec["feature"] = feat
+            phrase = f"{phrase} {feat}"
+            rec["place_ok"] = False
         sizes = sorted(attrs & set(lx.OBJECT_ATTR_WORDS))
         if sizes and self.chance(0.45 * self.detail) and not name.startswith("plant in"):
             key = self.pick(sizes)
@@ -477,6 +500,19 @@ class _Writer:
         stop = self.facts.stop.obj_id if self.facts.stop else None
         return [lm for lm in lms if lm.obj_id not in said and lm.obj_id != stop
                 and (behind or lm.side != "behind")]
+
+    def turn_ok(self, t: Turn) -> bool:
+        """Whether the heading change over ±1 m agrees with the turn's direction.
+
+        Turns are clustered over about a metre; in S-bends the two can disagree, and such a
+        turn is not named (the verifier checks the ±1 m heading change).
+        """
+        if t.direction == "around":
+            return True
+        n = len(self.locs)
+        a, b = max(t.at - 4, 0), min(t.at + 4, n - 2)
+        change = wrap_angle(heading_at(self.locs, b) - heading_at(self.locs, a))
+        return (change > 0) == (t.direction == "left")
 
     def turn(self, t: Turn) -> str:
         self.mentions["turns"].append({"at": t.at, "dir": t.direction})
@@ -539,7 +575,7 @@ def _exit_clause(w: _Writer, v: Visit) -> Clause:
 def _door_phrase(w: _Writer, v: Visit) -> str | None:
     """"the second door on your left", "the doorway across from the sofa", … or None."""
     d = v.exit
-    if d is None or not w.chance(0.4 + 0.4 * w.detail):
+    if d is None or not w.chance(0.3 + 0.45 * w.detail):
         return None
     noun = w.door_noun(d.door_id)
     if d.side in ("left", "right"):
@@ -623,7 +659,7 @@ def _door_at_end(view: HouseView, hall: str, door_id: int) -> bool:
 def _enter_clause(w: _Writer, v: Visit) -> Clause:
     room = w.room(v, describe=0.35)
     t = v.entry_turn
-    if t is not None and t.direction != "around" and not t.slight:
+    if t is not None and t.direction != "around" and not t.slight and w.turn_ok(t):
         w.mentions["turns"].append({"at": t.at, "dir": t.direction})
         imp = w.pick(("turn {d} into the {r}", "take a {d} into the {r}", "go {d} into the {r}",
                       "make a {d} into the {r}", "{e} the {r} on your {d}",
@@ -641,7 +677,7 @@ def _through_clause(w: _Writer, v: Visit) -> Clause:
     room = w.room(v, describe=0.3)
     if v.type == "hallway" and v.turns and w.chance(0.5):
         t = v.turns[0]
-        if t.direction in ("left", "right"):
+        if t.direction in ("left", "right") and w.turn_ok(t):
             w.mentions["turns"].append({"at": t.at, "dir": t.direction})
             return Clause(w.pick(("{a} the {r} as it turns {d}",
                                   "{a} the {r} around the corner to the {d}",
@@ -810,15 +846,34 @@ def _finish(sentences: list[str], w: _Writer) -> str:
 
 
 def render_r2r(w: _Writer) -> str:
-    """One to four sentences in the R2R register: start, exit, a few rooms, a landmark, stop."""
+    """One to four sentences in the R2R register: start, exit, a few rooms, a landmark, stop.
+
+    A word budget drawn per instruction (about N(33, 9), 13-60 words) keeps optional
+    clauses (landmarks, distances, rooms passed straight through) only while they fit, so
+    lengths spread like R2R's; the start turn, exits, turning entries and the stop always
+    stay.
+    """
     f = w.facts
     visits = f.visits
+    budget = float(np.clip(w.rng.normal(33.0, 9.0), 13.0, 60.0)) - 7.0
     clauses = _start_clauses(w)
+
+    def optional(make: Any) -> bool:
+        snap = w.snapshot()
+        c = make()
+        if c is None:
+            return False
+        if sum(len(x.imp.split()) for x in clauses) + len(c.imp.split()) > budget:
+            w.restore(snap)
+            return False
+        clauses.append(c)
+        return True
+
     first = visits[0]
     if len(visits) > 1:
         fresh = w.fresh(first.landmarks)
         if fresh and w.chance(0.3):
-            clauses.append(_pass_clause(w, first, _nearest(w, fresh), False))
+            optional(lambda: _pass_clause(w, first, _nearest(w, fresh), False))
         clauses.append(_exit_clause(w, first))
     middle = visits[1:-1]
     if len(middle) > 2:
@@ -827,34 +882,40 @@ def render_r2r(w: _Writer) -> str:
         middle = [middle[j] for j in keep]
     for v in middle:
         turn = v.entry_turn is not None and not v.entry_turn.slight
-        if not turn and w.chance(0.3):
+        if turn:
+            clauses.append(_enter_clause(w, v))
+        elif w.chance(0.35) or not optional(lambda v=v: _through_clause(w, v)):
             continue
-        clauses.append(_enter_clause(w, v) if turn else _through_clause(w, v))
         fresh = w.fresh(v.landmarks)
         if fresh and w.chance(0.35):
-            clauses.append(_pass_clause(w, v, _nearest(w, fresh), w.chance(0.4)))
-        elif v.turns and w.chance(0.5):
+            optional(lambda v=v, fresh=fresh: _pass_clause(w, v, _nearest(w, fresh),
+                                                           w.chance(0.4)))
+        elif v.turns and w.turn_ok(v.turns[-1]) and w.chance(0.5):
             t = v.turns[-1]
             if w.chance(0.35):
-                clauses.append(Clause(f"{w.move()} {w.distance(v.i0, t.at)} and {w.turn(t)}"))
+                optional(lambda v=v, t=t: Clause(
+                    f"{w.move()} {w.distance(v.i0, t.at)} and {w.turn(t)}"))
             else:
                 clauses.append(Clause(w.turn(t)))
     last = visits[-1]
     entered = len(visits) > 1
     if entered:
         clauses.append(_enter_clause(w, last))
-    elif last.turns:
+    elif last.turns and w.turn_ok(last.turns[0]):
         clauses.append(Clause(w.turn(last.turns[0])))
     fresh = w.fresh(last.landmarks)
     if fresh and w.chance(0.3):
-        clauses.append(_pass_clause(w, last, fresh[0], w.chance(0.4)))
-        entered = False
+        if optional(lambda: _pass_clause(w, last, fresh[0], w.chance(0.4))):
+            entered = False
     elif entered and w.chance(0.2):
-        clauses.append(Clause(f"{w.move()} {w.distance(last.i0, f.n - 1)}"))
-        entered = False
+        if optional(lambda: Clause(f"{w.move()} {w.distance(last.i0, f.n - 1)}")):
+            entered = False
     clauses.append(_stop_clause(w, entered, w.chance(0.5)))
     max_per = 2 if len(clauses) <= 5 else 3
     sents = _sentences(clauses, w, max_per)
+    for k in range(1, len(sents)):
+        if w.chance(0.08) and not sents[k].lower().startswith(_SUB_STARTS):
+            sents[k] = w.pick(lx.LEADS) + _lower(sents[k])
     if sents and not sents[0].lower().startswith(_SUB_STARTS) and w.chance(0.2):
         context = _start_context(w)
         if context:
@@ -934,7 +995,7 @@ def render_rxr(w: _Writer) -> str:
                            else _through_clause(w, v))
         lms = w.fresh(v.landmarks)[:2]
         events: list[tuple[int, str, Any]] = [(lm.at, "lm", lm) for lm in lms]
-        events += [(t.at, "turn", t) for t in v.turns]
+        events += [(t.at, "turn", t) for t in v.turns if w.turn_ok(t)]
         prev = v.i0
         for at, kind, item in sorted(events, key=lambda e: e[0]):
             if kind == "lm":
@@ -1033,6 +1094,10 @@ def verify_mentions_v2(
                 problems.append(f"landmark {m['id']}: has no {m['frame_words']!r} {part}")
             art = "a " if part in ("frame", "stand", "base") else ""
             full = f"{full} with {art}{m['frame_words']} {part}"
+        if "feature" in m:
+            if m["feature"] not in lx.FEATURES.get(obj.category, ()):
+                problems.append(f"landmark {m['id']}: a {obj.category} is not {m['feature']!r}")
+            full = f"{full} {m['feature']}"
         if "attr" in m:
             if m["attr"] not in attrs or m["attr_word"] not in lx.OBJECT_ATTR_WORDS[m["attr"]]:
                 problems.append(f"landmark {m['id']}: is not {m['attr_word']!r}")

@@ -264,7 +264,8 @@ MANNER = ("straight", "directly", "slowly", "carefully", "calmly", "steadily", "
           "briskly", "casually", "gently", "simply", "just")
 #: Words that open an instruction as people do.
 OPENERS = ("Okay, ", "Alright, ", "Ok, ", "So, ", "First, ", "To begin, ", "Please ",
-           "Right, ", "Well, ", "Now, ", "To start, ", "Firstly, ", "Initially, ")
+           "Well, ", "Now, ", "To start, ", "Firstly, ", "Initially, ", "Okay so, ",
+           "Alright then, ", "From the start, ")
 
 #: Names of house-gen-v2's added palette colours.
 COLOUR_NAMES.update({
@@ -407,3 +408,92 @@ BROAD_DOOR = ("wide doorway", "broad doorway", "generous doorway")
 #: Ways of naming where the walk ends.
 GOAL = ("destination", "goal", "end point", "endpoint", "final spot", "stopping point",
         "target", "finishing point")
+
+# More shade names people use for the palette colours (each stays with one colour).
+for _c, _more in {
+    "red": ("ruby", "tomato red", "fire engine red", "poppy red"),
+    "blue": ("sapphire", "azure", "bright blue", "cornflower blue"),
+    "green": ("bottle green", "jade", "kelly green", "apple green"),
+    "yellow": ("butter yellow", "primrose", "sunny yellow"),
+    "white": ("chalk white", "milky white", "frost white"),
+    "black": ("coal black", "inky black", "matte black", "onyx"),
+    "grey": ("stone grey", "pewter", "smoke grey", "silvery grey"),
+    "brown": ("coffee brown", "cocoa", "mahogany", "umber"),
+    "orange": ("amber", "burnt orange", "apricot orange", "marigold"),
+    "purple": ("aubergine", "grape", "amethyst", "royal purple"),
+    "pink": ("blush pink", "fuchsia", "hot pink", "flamingo pink"),
+    "beige": ("biscuit", "camel", "fawn", "taupe beige"),
+    "navy": ("indigo", "ink blue", "deep navy"),
+    "teal": ("peacock blue", "deep teal", "sea blue"),
+    "maroon": ("claret", "plum red", "dark red"),
+    "olive": ("army green", "sage olive", "dark olive"),
+    "turquoise": ("sky turquoise", "lagoon blue", "pool blue"),
+    "coral": ("peach pink", "melon", "bright coral"),
+    "cream": ("vanilla", "buttermilk", "natural white"),
+    "charcoal": ("soot grey", "gunmetal", "anthracite"),
+    "lavender": ("wisteria", "heather", "orchid"),
+    "mint": ("seafoam", "spearmint", "celadon"),
+    "mustard": ("saffron", "honey yellow", "curry yellow"),
+}.items():
+    COLOUR_NAMES[_c] = (*COLOUR_NAMES[_c], *_more)
+
+# More nouns people use for the common categories.
+for _k, _more in {
+    "bed": ("bedstead",),
+    "sofa": ("lounge sofa",),
+    "armchair": ("reading chair", "arm chair"),
+    "chair": ("straight chair",),
+    "coffee_table": ("centre table", "living room table"),
+    "dining_table": ("dining room table", "eating table"),
+    "fridge": ("fridge freezer", "refrigerator freezer"),
+    "tv": ("television set", "flatscreen TV"),
+    "wardrobe": ("cupboard for clothes", "tall cupboard"),
+    "plant": ("indoor plant", "leafy plant"),
+    "kitchen_counter": ("kitchen unit", "work surface"),
+    "toilet": ("water closet",),
+    "rug": ("floor rug", "runner"),
+    "lamp": ("reading lamp", "light"),
+    "shelf": ("shelves", "open shelving"),
+    "washing_machine": ("washing machine unit", "laundry machine"),
+}.items():
+    NOUNS[_k] = (*NOUNS[_k], *_more)
+
+#: Features every object of a category has (its builder always makes them), as suffixes.
+FEATURES: dict[str, tuple[str, ...]] = {
+    "bed": ("with white pillows", "with its pillows", "with a headboard", "with the bedspread"),
+    "sofa": ("with cushions", "with its seat cushions", "with throw cushions"),
+    "armchair": ("with a cushion", "with a padded seat"),
+    "wardrobe": ("with two doors", "with double doors", "with metal handles"),
+    "dresser": ("with drawers", "with knobs on the drawers", "with three drawers"),
+    "nightstand": ("with two drawers", "with a drawer"),
+    "sink": ("with a mirror above it", "with a tap", "with a faucet", "with the mirror over it"),
+    "toilet": ("with the lid", "with a cistern", "with a flush tank"),
+    "bathtub": ("with a tap", "with a faucet", "full of water"),
+    "fridge": ("with a freezer compartment", "with two handles", "with the freezer on top"),
+    "stove": ("with burners", "with four burners", "with a hob on top", "with an oven door"),
+    "plant": ("with green leaves", "with leaves", "in a pot"),
+    "tv": ("with a black screen", "on a low cabinet", "with a dark screen"),
+    "fireplace": ("with a mantel", "with a mantelpiece", "with glowing embers"),
+    "piano": ("with white keys", "with its keyboard"),
+    "aquarium": ("with a goldfish", "full of water", "with a fish inside"),
+    "grandfather_clock": ("with a glass front", "with a white dial"),
+    "shower": ("with a glass screen", "with a shower head", "with a glass door"),
+    "clock": ("with hands", "with a white face", "with a white dial"),
+    "display_cabinet": ("with glass doors", "with china inside", "with plates on display"),
+    "kitchen_island": ("with a countertop", "with an overhanging top"),
+    "bookshelf": ("with books", "full of books", "lined with books"),
+    "easel": ("with a canvas", "holding a canvas"),
+    "bird_cage": ("with bars", "on a stand"),
+    "guitar": ("on a stand", "standing upright"),
+    "wine_rack": ("with bottles", "full of bottles", "with wine bottles"),
+    "bar_cart": ("with bottles on top", "with two shelves"),
+    "plant_stand": ("with a plant on top", "holding a plant"),
+    "treadmill": ("with a console", "with a running belt"),
+    "record_player": ("with a turntable on top", "with a record on it"),
+    "suitcase": ("with a handle", "on wheels"),
+    "statue": ("on a plinth", "on a pedestal", "on a stone base"),
+}
+
+#: Ways of putting an instruction step, said before an imperative.
+LEADS = ("you'll want to ", "you need to ", "you should ", "go ahead and ", "make sure to ",
+         "try to ", "be sure to ", "you will need to ", "just ", "simply ")

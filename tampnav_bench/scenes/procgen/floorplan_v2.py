@@ -188,7 +188,8 @@ def make_floorplan_v2(rng: np.random.Generator, sc: SizeClassV2, two_room: bool 
     target = int(rng.integers(sc.rooms[0], sc.rooms[1] + 1))
     leaves = fp._bsp(blocks, max(target, len(blocks)), rng, v1)
     types = fp._tiny_types(leaves, rng) if two_room else fp.assign_types(leaves, rng, v1)
-    rooms = [PlanRoom(r, "hallway") for r in halls] + [PlanRoom(r, t) for r, t in zip(leaves, types)]
+    rooms = [PlanRoom(r, "hallway") for r in halls]
+    rooms += [PlanRoom(r, t) for r, t in zip(leaves, types)]
     rooms.sort(key=lambda r: (r.rect.y0, r.rect.x0))
     counts: Counter[str] = Counter()
     for room in rooms:

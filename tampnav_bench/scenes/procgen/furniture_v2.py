@@ -131,7 +131,8 @@ def _chair(w: float, d: float, h: float, c: RGB, rng: np.random.Generator
     fname, fc = _frame(rng)
     seat = 0.46
     parts = [*legs(hx, hy, seat - 0.04, 0.04, fc), box(-hx, hx, -hy, hy, seat - 0.04, seat, c)]
-    parts += [box(-hx, -hx + 0.04, y - 0.02, y + 0.02, seat, h, fc) for y in (-hy + 0.02, hy - 0.02)]
+    parts += [box(-hx, -hx + 0.04, y - 0.02, y + 0.02, seat, h, fc)
+              for y in (-hy + 0.02, hy - 0.02)]
     if var == "ladder_back":
         for z in np.linspace(seat + 0.12, h - 0.05, 3):
             parts.append(box(-hx, -hx + 0.03, -hy + 0.04, hy - 0.04, z - 0.03, z, fc))
@@ -594,7 +595,7 @@ def _no_collide(p: Part) -> Part:
 
 
 def _exercise_bike(w, d, h, c, rng):  # noqa: ANN001, ANN202 - same signature as the others
-    hx, hy = d / 2, w / 2
+    hx = d / 2
     return [box(-hx, hx, -0.05, 0.05, 0.0, 0.06, DARK), box(-0.05, 0.05, -0.04, 0.04, 0.06, 0.8,
                                                             c),
             box(-0.15, 0.05, -0.12, 0.12, 0.8, 0.86, DARK), box(hx - 0.12, hx - 0.06, -0.03,
@@ -638,7 +639,8 @@ def _guitar(w, d, h, c, rng):  # noqa: ANN001, ANN202
 def _drum_kit(w, d, h, c, rng):  # noqa: ANN001, ANN202
     hx, hy = d / 2, w / 2
     return [cyl(0.0, 0.0, 0.28, 0.0, 0.56, c), cyl(hx - 0.2, -hy + 0.2, 0.18, 0.4, 0.65, c),
-            cyl(hx - 0.2, hy - 0.2, 0.18, 0.4, 0.65, c), cyl(-hx + 0.2, hy - 0.15, 0.02, 0.0, h, METAL),
+            cyl(hx - 0.2, hy - 0.2, 0.18, 0.4, 0.65, c),
+            cyl(-hx + 0.2, hy - 0.15, 0.02, 0.0, h, METAL),
             cyl(-hx + 0.2, hy - 0.15, 0.2, h, h + 0.01, (0.8, 0.66, 0.2)),
             cyl(-hx + 0.15, -hy + 0.15, 0.15, 0.0, 0.5, DARK)], {}
 
@@ -821,8 +823,8 @@ def _dollhouse(w, d, h, c, rng):  # noqa: ANN001, ANN202
     hx, hy = d / 2, w / 2
     return [box(-hx, hx, -hy, hy, 0.0, h * 0.7, c),
             box(-hx, hx, -hy * 0.7, hy * 0.7, h * 0.7, h, (0.6, 0.2, 0.15)),
-            *[box(hx, hx + 0.01, y - 0.05, y + 0.05, z, z + 0.1, GLASS) for y in (-hy * 0.5, hy * 0.5)
-              for z in (h * 0.15, h * 0.45)]], {}
+            *[box(hx, hx + 0.01, y - 0.05, y + 0.05, z, z + 0.1, GLASS)
+              for y in (-hy * 0.5, hy * 0.5) for z in (h * 0.15, h * 0.45)]], {}
 
 
 def _punching_bag(w, d, h, c, rng):  # noqa: ANN001, ANN202
@@ -834,8 +836,8 @@ def _punching_bag(w, d, h, c, rng):  # noqa: ANN001, ANN202
 def _record_player(w, d, h, c, rng):  # noqa: ANN001, ANN202
     hx, hy = d / 2, w / 2
     return [box(-hx, hx, -hy, hy, 0.0, h - 0.12, c), *legs(hx, hy, 0.1, 0.03, DARK, 0.02),
-            box(-hx, hx, -hy, hy, h - 0.12, h - 0.02, DARK), cyl(0, -0.05, 0.15, h - 0.02, h, SCREEN)
-            ], {}
+            box(-hx, hx, -hy, hy, h - 0.12, h - 0.02, DARK),
+            cyl(0, -0.05, 0.15, h - 0.02, h, SCREEN)], {}
 
 
 def _statue(w, d, h, c, rng):  # noqa: ANN001, ANN202
