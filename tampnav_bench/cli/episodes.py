@@ -3,6 +3,7 @@
 Usage::
 
     tampnav-bench episodes stats [--benchmark r2r-proc-v1] [--split val_unseen] [--json]
+        [--language] [--layout] [--compare PATH.json.gz]
     tampnav-bench episodes stats --benchmark r2r-ce --split val_unseen \
         --data-path 'data/datasets/R2R_VLNCE_v1-3_preprocessed/{split}/{split}.json.gz'
     tampnav-bench episodes validate --benchmark r2r-ce --split val_unseen --data-path ... \
@@ -34,6 +35,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--split", action="append", default=None,
                    help="split name (repeatable; default: all)")
     s.add_argument("--json", action="store_true", help="print JSON instead of text")
+    s.add_argument("--language", action="store_true",
+                   help="language figures (vocabulary, distinct n-grams, openings, lengths), "
+                        "side by side")
+    s.add_argument("--layout", action="store_true",
+                   help="layout figures of generated houses (footprints, spines, room graphs)")
+    s.add_argument("--compare", action="append", type=Path, default=[],
+                   help="a VLN-CE episode file (.json or .json.gz, e.g. the real R2R-CE "
+                        "val_unseen) to put beside the benchmarks in --language (repeatable)")
     add_source_arguments(s)
     s.set_defaults(func=_stats)
 
@@ -62,8 +71,11 @@ def _stats(args: argparse.Namespace) -> int:
     from tampnav_bench.episodes.sources import get_source
     from tampnav_bench.episodes.stats import format_stats, split_stats
 
+    from tampnav_bench.episodes.language import language_stats
+
     names = args.benchmark or list(benchmark_registry().names())
     out: dict[str, dict[str, object]] = {}
+    extra: dict[str, dict[str, object]] = {}
     notes: list[str] = []
     for name in names:
         source = get_source(name, source_options(args))
@@ -74,8 +86,12 @@ def _stats(args: argparse.Namespace) -> int:
             out[source.benchmark_id][split] = {**split_stats(data.episodes),
                                                "files": data.files, "notes": list(data.notes)}
             notes += data.notes
+            if args.language or args.layout:
+                _extra_stats(args, f"{source.benchmark_id} {split}", data.episodes, extra)
+    for path in args.compare if args.language else ():
+        extra.setdefault("language", {})[path.name] = language_stats(_texts(path))
     if args.json:
-        json.dump(out, sys.stdout, indent=1)
+        json.dump({**out, **extra}, sys.stdout, indent=1)
         print()
         return 0
     for bid, splits in out.items():
@@ -83,7 +99,50 @@ def _stats(args: argparse.Namespace) -> int:
             print(format_stats(f"{bid} {split}", st))  # type: ignore[arg-type]
     for note in notes:
         print(f"note: {note}")
+    if "language" in extra:
+        from tampnav_bench.episodes.language import format_language_table
+
+        print("\nLanguage (lower-cased word tokens):")
+        print(format_language_table(extra["language"]))
+    if "layout" in extra:
+        from tampnav_bench.episodes.layouts import format_layout
+
+        print("\nLayouts:")
+        for name, st in extra["layout"].items():
+            print(format_layout(name, st))
     return 0
+
+
+def _extra_stats(args: argparse.Namespace, key: str, episodes: list, extra: dict) -> None:
+    """``--language`` / ``--layout`` figures of one split into ``extra`` (layouts: generated
+    houses only; other scenes are skipped and counted)."""
+    from tampnav_bench.episodes.language import language_stats
+    from tampnav_bench.episodes.layouts import layout_stats, spec_for
+    from tampnav_bench.scenes.scene import _GENERATED_ID
+
+    if args.language:
+        extra.setdefault("language", {})[key] = language_stats(
+            [e.instruction.instruction_text for e in episodes])
+    if args.layout:
+        ids = sorted({e.scene_id for e in episodes})
+        gen = [i for i in ids if _GENERATED_ID.match(i)]
+        if gen:
+            extra.setdefault("layout", {})[key] = layout_stats([spec_for(i) for i in gen])
+
+
+def _texts(path: Path) -> list[str]:
+    """Instruction texts of a VLN-CE episode file (R2R-CE or RxR-CE layout)."""
+    import gzip
+
+    from tampnav_bench.errors import EpisodeError
+
+    try:
+        raw = gzip.open(path).read() if path.suffix == ".gz" else path.read_bytes()
+        data = json.loads(raw)
+        return [e["instruction"]["instruction_text"] for e in data["episodes"]]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise EpisodeError(f"{path}: not a VLN-CE episode file with instruction texts ({e})"
+                           ) from e
 
 
 def _validate(args: argparse.Namespace) -> int:

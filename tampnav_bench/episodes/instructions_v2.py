@@ -295,9 +295,12 @@ def distance_phrase(metres: float, rng: np.random.Generator) -> tuple[str, float
         phrase = ("a few steps", "a couple of metres", "a short distance", "a little way",
                   "a few paces")[int(rng.integers(5))]
         return phrase, max(metres, 1.0)
-    unit, per = lx.UNITS[int(rng.integers(len(lx.UNITS)))]
-    value = metres / per
     keys = np.array(sorted(lx.NUMBER))
+    units = [(u, per) for u, per in lx.UNITS
+             if abs(float(keys[np.argmin(np.abs(keys - metres / per))]) * per - metres)
+             <= 0.5 * max(1.0, DISTANCE_TOLERANCE * metres)]
+    unit, per = units[int(rng.integers(len(units)))] if units else ("metres", 1.0)
+    value = metres / per
     n = int(keys[np.argmin(np.abs(keys - value))])
     if n == 1:
         unit = {"metres": "metre", "meters": "meter", "feet": "foot", "steps": "step",
@@ -563,7 +566,10 @@ def _exit_clause(w: _Writer, v: Visit) -> Clause:
             imp += " and " + w.pick(("take", "go through", "use", "head through")) + f" {door}"
         return Clause(imp, f"at the end of the {room}" if not door else None)
     verb = w.pick(lx.EXIT)
-    imp = f"{verb} the {room}" + (f" through {door}" if door else "")
+    det = w.pick(("the {r}", "the {r}", "the {r}", "this {r}", "the {r} you are in",
+                  "the {r} you're in") if v.i0 == 0 and not door else
+                 ("the {r}", "the {r}", "this {r}")).format(r=room)
+    imp = f"{verb} {det}" + (f" through {door}" if door else "")
     if door:
         return Clause(imp)
     sub = w.pick(("once you are out of the {r}", "after leaving the {r}",
@@ -663,7 +669,11 @@ def _enter_clause(w: _Writer, v: Visit) -> Clause:
         w.mentions["turns"].append({"at": t.at, "dir": t.direction})
         imp = w.pick(("turn {d} into the {r}", "take a {d} into the {r}", "go {d} into the {r}",
                       "make a {d} into the {r}", "{e} the {r} on your {d}",
-                      "hang a {d} into the {r}", "swing {d} into the {r}")).format(
+                      "hang a {d} into the {r}", "swing {d} into the {r}",
+                      "turn {d} and {e} the {r}", "go {d} to {e} the {r}",
+                      "turn {d}, entering the {r}", "{e} the {r} to your {d}",
+                      "bear {d} into the {r}", "turn {d} to reach the {r}",
+                      "make a {d} and {e} the {r}", "head {d} and {e} the {r}")).format(
             d=t.direction, r=room, e=w.pick(lx.ENTER))
         return Clause(imp)
     imp = f"{w.pick(lx.ENTER)} the {room}"
@@ -848,14 +858,14 @@ def _finish(sentences: list[str], w: _Writer) -> str:
 def render_r2r(w: _Writer) -> str:
     """One to four sentences in the R2R register: start, exit, a few rooms, a landmark, stop.
 
-    A word budget drawn per instruction (about N(33, 9), 13-60 words) keeps optional
+    A word budget drawn per instruction (about N(31, 9), 13-60 words) keeps optional
     clauses (landmarks, distances, rooms passed straight through) only while they fit, so
     lengths spread like R2R's; the start turn, exits, turning entries and the stop always
     stay.
     """
     f = w.facts
     visits = f.visits
-    budget = float(np.clip(w.rng.normal(33.0, 9.0), 13.0, 60.0)) - 7.0
+    budget = float(np.clip(w.rng.normal(31.0, 9.0), 13.0, 60.0)) - 7.0
     clauses = _start_clauses(w)
 
     def optional(make: Any) -> bool:
@@ -874,11 +884,14 @@ def render_r2r(w: _Writer) -> str:
         fresh = w.fresh(first.landmarks)
         if fresh and w.chance(0.3):
             optional(lambda: _pass_clause(w, first, _nearest(w, fresh), False))
-        clauses.append(_exit_clause(w, first))
+        nxt = visits[1].entry_turn
+        if nxt is None or nxt.slight or w.chance(0.7) or first.type == "hallway":
+            clauses.append(_exit_clause(w, first))
     middle = visits[1:-1]
-    if len(middle) > 2:
+    most = 1 if len(visits) > 4 else 2
+    if len(middle) > most:
         keep = sorted(sorted(range(len(middle)),
-                             key=lambda j: (middle[j].entry_turn is None, j))[:2])
+                             key=lambda j: (middle[j].entry_turn is None, j))[:most])
         middle = [middle[j] for j in keep]
     for v in middle:
         turn = v.entry_turn is not None and not v.entry_turn.slight

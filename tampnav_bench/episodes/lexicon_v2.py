@@ -203,9 +203,11 @@ AROUND = ("turn around", "turn all the way around", "make a u-turn", "spin aroun
 
 #: How a side is said; ``{d}`` is left or right.
 SIDE = ("on your {d}", "on the {d}", "to your {d}", "on your {d} side", "on the {d} side",
-        "on your {d}-hand side", "on the {d}-hand side", "to the {d}")
+        "on your {d}-hand side", "on the {d}-hand side", "to the {d}",
+    "to the {d} of you", "off to your {d}", "on the {d} of you", "at your {d}")
 AHEAD = ("ahead", "in front of you", "straight ahead", "directly ahead", "ahead of you",
-         "just ahead", "dead ahead")
+         "just ahead", "dead ahead",
+    "directly in front of you", "right in front of you", "straight on", "up ahead")
 
 #: Words for a doorway, plain and wide (one wider than 1.3 m).
 DOOR = ("door", "doorway", "opening", "entrance", "door frame", "entry", "doorframe")
