@@ -2,7 +2,8 @@
 
 Usage::
 
-    MUJOCO_GL=egl python benchmarks/bench_sim.py [--reps 30] [--seed 3]
+    MUJOCO_GL=egl python benchmarks/bench_sim.py [--reps 30] [--seed 3] [--generator house-gen-v2]
+        [--observe-only]
 
 Figures: one observation of a large house (4 views × RGB + depth, 280×280) with the fast
 renderer vs the naive ``mujoco.Renderer`` path, the semantic pass, one ~2 m controller
@@ -37,9 +38,13 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--reps", type=int, default=30)
     ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--generator", default="house-gen-v1",
+                    help="house generator (house-gen-v2 adds per-room light slots)")
+    ap.add_argument("--observe-only", action="store_true",
+                    help="only the large house and its observation figures")
     args = ap.parse_args()
 
-    from tampnav_bench.scenes.procgen import generate_house
+    from tampnav_bench.scenes.procgen import HOUSE_GENERATORS
     from tampnav_bench.scenes.scene import build_scene, load_scene
     from tampnav_bench.sim.renderer import NaiveRenderer
     from tampnav_bench.sim.simulator import Simulator
@@ -47,7 +52,8 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="tampnav-bench-"))
     print(f"# scene build (seed {args.seed}); cold = generate + MJCF + navmap, cached = load")
     built = {}
-    for size in ("tiny", "small", "medium", "large"):
+    generate_house = HOUSE_GENERATORS[args.generator]
+    for size in ("large",) if args.observe_only else ("tiny", "small", "medium", "large"):
         t = time.perf_counter()
         spec = generate_house(args.seed, size)
         path = build_scene(spec, tmp / spec.scene_id)
@@ -74,6 +80,8 @@ def main() -> None:
 
         def run():
             sim.set_pose(*next(it))
+            if sim._room_lights is not None:  # what observe() does before rendering
+                sim._room_lights.place(sim.model, sim.data, sim.pose()[:2])
             fn()
 
         return run
@@ -92,6 +100,9 @@ def main() -> None:
     print(f"naive mujoco.Renderer, defaults  : {naive_msaa:7.1f} ms  -> speed-up "
           f"{naive_msaa / fast:.2f}x (model default 4x MSAA, as a user gets it)")
     print(f"observation + semantic pass      : {sem:7.1f} ms")
+    if args.observe_only:
+        sim.close()
+        return
 
     # Controller: ~2 m point-goal actions between random navigable points.
     times, sim_times, status = [], [], []
