@@ -76,7 +76,8 @@ def test_long_horizon_bins():
 
 
 def test_plans_split_houses_and_sizes():
-    for bid, plan in BENCHMARKS.items():
+    for bid in IDS:  # the v2 plans are checked in test_benchmark_v2.py
+        plan = BENCHMARKS[bid]
         train = {s for s, _ in plan.split("train").houses}
         assert {s for s, _ in plan.split("val_seen").houses} <= train
         for unseen in ("val_unseen", "test"):
