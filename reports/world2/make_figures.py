@@ -73,9 +73,9 @@ def furniture_sheet() -> None:
 
     from tampnav_bench.scenes.procgen import furniture_v2 as f2
     from tampnav_bench.scenes.procgen.generator import world_bbox
+    from tampnav_bench.scenes.procgen.textures import MATERIALS
     from tampnav_bench.scenes.scene import build_scene, load_scene
     from tampnav_bench.scenes.spec import HouseSpec, ObjectInstance, Room, Wall
-    from tampnav_bench.scenes.procgen.textures import MATERIALS
     from tampnav_bench.sim.simulator import Simulator
 
     cells: list[tuple[str, str, list]] = []
@@ -132,7 +132,6 @@ def layouts_md() -> None:
 
 if __name__ == "__main__":
     import shutil
-
     import sys
 
     only = set(sys.argv[1:]) or {"layouts", "furniture", "houses"}
