@@ -122,10 +122,17 @@ def layouts_md() -> None:
     from tampnav_bench.episodes.benchmarks import get_benchmark
     from tampnav_bench.episodes.layouts import format_layout, layout_stats, spec_for
 
-    lines = ["# Layout figures (val_unseen houses)", "", "```"]
+    lines = ["# Layout figures", "", "```"]
     for bid in ("r2r-proc-v1", "r2r-proc-v2"):
         ids = get_benchmark(bid).manifest["splits"]["val_unseen"]["houses"]
         lines.append(format_layout(f"{bid} val_unseen", layout_stats([spec_for(i) for i in ids])))
+    from tampnav_bench.episodes.generate import BENCHMARKS
+
+    for bid in ("r2r-proc-v1", "r2r-proc-v2"):
+        plan = BENCHMARKS[bid]
+        ids = sorted({i for s in plan.splits for i in s.scene_ids})
+        lines.append(format_layout(f"{bid} all {len(ids)} houses of all splits",
+                                   layout_stats([spec_for(i) for i in ids])))
     lines.append("```")
     (OUT / "layouts.md").write_text("\n".join(lines) + "\n")
 
