@@ -977,10 +977,20 @@ def _article(phrase: str) -> str:
 
 
 def render_rxr(w: _Writer) -> str:
-    """A detailed walk-through: every room, turns, sided landmarks, doors, what is seen."""
+    """A detailed walk-through: every room, turns, sided landmarks, doors, what is seen.
+
+    A word budget (about N(95, 25), 55-170 words) drops optional landmarks, distances,
+    door counts and descriptions once the text is long; rooms, turns, exits and the stop
+    always stay.
+    """
     f = w.facts
     visits = f.visits
     sents: list[str] = []
+    budget = float(np.clip(w.rng.normal(95.0, 25.0), 55.0, 170.0))
+
+    def room_left(clauses: list[Clause], need: int = 12) -> bool:
+        used = sum(len(x.split()) for x in sents) + sum(len(c.imp.split()) for c in clauses)
+        return used + need <= budget
     first = visits[0]
     r = w.rng.random()
     if r >= 0.75 or w.chance(0.25):
@@ -1006,27 +1016,29 @@ def render_rxr(w: _Writer) -> str:
         else:
             clauses.append(_enter_clause(w, v) if w.chance(0.8) or j == len(visits) - 1
                            else _through_clause(w, v))
-        lms = w.fresh(v.landmarks)[:2]
+        lms = w.fresh(v.landmarks)[: 1 if len(visits) > 3 else 2]
         events: list[tuple[int, str, Any]] = [(lm.at, "lm", lm) for lm in lms]
         events += [(t.at, "turn", t) for t in v.turns if w.turn_ok(t)]
         prev = v.i0
         for at, kind, item in sorted(events, key=lambda e: e[0]):
             if kind == "lm":
-                if item.obj_id in {m["id"] for m in w.mentions["landmarks"]}:
+                if (item.obj_id in {m["id"] for m in w.mentions["landmarks"]}
+                        or not room_left(clauses, 20)):
                     continue
                 clauses.append(_pass_clause(w, v, item, True))
             else:
-                if at - prev >= 8 and w.chance(0.4):
+                if at - prev >= 8 and w.chance(0.4) and room_left(clauses, 20):
                     clauses.append(Clause(f"{w.move()} {w.distance(prev, at)}"))
                 clauses.append(Clause(w.turn(item)))
             prev = at
-        if j > 0 and j < len(visits) - 1 and w.chance(0.4):
+        if j > 0 and j < len(visits) - 1 and w.chance(0.3) and room_left(clauses, 25):
             desc = _describe_room(w, v)
             if desc:
                 clauses.append(Clause(desc, alone=True))
         if v.exit is not None and j < len(visits) - 1:
             if (v.exit.side in ("left", "right") and v.exit.ordinal >= 3
-                    and v.exit.ordinal <= len(lx.ORDINAL) and w.chance(0.4)):
+                    and v.exit.ordinal <= len(lx.ORDINAL) and w.chance(0.4)
+                    and room_left(clauses, 15)):
                 n = v.exit.ordinal - 1
                 w.mentions["relations"].append({"kind": "count", "door": v.exit.door_id,
                                                 "side": v.exit.side, "count": n})
@@ -1035,7 +1047,7 @@ def render_rxr(w: _Writer) -> str:
                     v=w.pick(lx.PASS), c=lx.COUNT[n - 1], s=w.side(v.exit.side))))
             clauses.append(_exit_clause(w, v))
         if j == len(visits) - 1:
-            if w.chance(0.5):
+            if w.chance(0.45) and room_left(clauses, 15):
                 desc = _describe_room(w, v)
                 if desc:
                     clauses.append(Clause(desc, alone=True))
