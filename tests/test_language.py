@@ -50,3 +50,20 @@ def test_real_r2r_ce_val_unseen_figures():
     assert 1000 < st["vocabulary"] < 1200
     assert 0.3 < st["distinct_3"] < 0.4
     assert 0.25 < st["top10_opening_share"] < 0.4
+
+
+def test_cli_language_and_layout_stats(capsys, tmp_path):
+    """``episodes stats --language-stats --layout-stats --compare`` on v1 and a small file."""
+    import gzip as gz
+
+    from tampnav_bench.cli.main import main
+
+    f = tmp_path / "mini.json.gz"
+    f.write_bytes(gz.compress(json.dumps({"episodes": [
+        {"instruction": {"instruction_text": "Walk to the door and stop."}}]}).encode()))
+    assert main(["episodes", "stats", "--benchmark", "r2r-proc-v1", "--split", "val_unseen",
+                 "--language-stats", "--layout-stats", "--compare", str(f), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["language"]["r2r-proc-v1 val_unseen"]["vocabulary"] == 121
+    assert out["language"]["mini.json.gz"]["vocabulary"] == 6
+    assert out["layout"]["r2r-proc-v1 val_unseen"]["footprints"] == {"rectangle": 11}

@@ -3,7 +3,7 @@
 Usage::
 
     tampnav-bench episodes stats [--benchmark r2r-proc-v1] [--split val_unseen] [--json]
-        [--language] [--layout] [--compare PATH.json.gz]
+        [--language-stats] [--layout-stats] [--compare PATH.json.gz]
     tampnav-bench episodes stats --benchmark r2r-ce --split val_unseen \
         --data-path 'data/datasets/R2R_VLNCE_v1-3_preprocessed/{split}/{split}.json.gz'
     tampnav-bench episodes validate --benchmark r2r-ce --split val_unseen --data-path ... \
@@ -35,14 +35,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--split", action="append", default=None,
                    help="split name (repeatable; default: all)")
     s.add_argument("--json", action="store_true", help="print JSON instead of text")
-    s.add_argument("--language", action="store_true",
+    s.add_argument("--language-stats", action="store_true",
                    help="language figures (vocabulary, distinct n-grams, openings, lengths), "
                         "side by side")
-    s.add_argument("--layout", action="store_true",
+    s.add_argument("--layout-stats", action="store_true",
                    help="layout figures of generated houses (footprints, spines, room graphs)")
     s.add_argument("--compare", action="append", type=Path, default=[],
                    help="a VLN-CE episode file (.json or .json.gz, e.g. the real R2R-CE "
-                        "val_unseen) to put beside the benchmarks in --language (repeatable)")
+                        "val_unseen) to put beside the benchmarks in --language-stats (repeatable)")
     add_source_arguments(s)
     s.set_defaults(func=_stats)
 
@@ -68,10 +68,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def _stats(args: argparse.Namespace) -> int:
     from tampnav_bench.episodes.benchmarks import benchmark_registry
+    from tampnav_bench.episodes.language import language_stats
     from tampnav_bench.episodes.sources import get_source
     from tampnav_bench.episodes.stats import format_stats, split_stats
-
-    from tampnav_bench.episodes.language import language_stats
 
     names = args.benchmark or list(benchmark_registry().names())
     out: dict[str, dict[str, object]] = {}
@@ -86,9 +85,9 @@ def _stats(args: argparse.Namespace) -> int:
             out[source.benchmark_id][split] = {**split_stats(data.episodes),
                                                "files": data.files, "notes": list(data.notes)}
             notes += data.notes
-            if args.language or args.layout:
+            if args.language_stats or args.layout_stats:
                 _extra_stats(args, f"{source.benchmark_id} {split}", data.episodes, extra)
-    for path in args.compare if args.language else ():
+    for path in args.compare if args.language_stats else ():
         extra.setdefault("language", {})[path.name] = language_stats(_texts(path))
     if args.json:
         json.dump({**out, **extra}, sys.stdout, indent=1)
@@ -114,16 +113,18 @@ def _stats(args: argparse.Namespace) -> int:
 
 
 def _extra_stats(args: argparse.Namespace, key: str, episodes: list, extra: dict) -> None:
-    """``--language`` / ``--layout`` figures of one split into ``extra`` (layouts: generated
-    houses only; other scenes are skipped and counted)."""
+    """``--language-stats`` / ``--layout-stats`` figures of one split into ``extra``.
+
+    Layouts are computed for generated houses only (imported scenes have no layout facts).
+    """
     from tampnav_bench.episodes.language import language_stats
     from tampnav_bench.episodes.layouts import layout_stats, spec_for
     from tampnav_bench.scenes.scene import _GENERATED_ID
 
-    if args.language:
+    if args.language_stats:
         extra.setdefault("language", {})[key] = language_stats(
             [e.instruction.instruction_text for e in episodes])
-    if args.layout:
+    if args.layout_stats:
         ids = sorted({e.scene_id for e in episodes})
         gen = [i for i in ids if _GENERATED_ID.match(i)]
         if gen:
