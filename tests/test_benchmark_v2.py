@@ -51,6 +51,20 @@ def test_plans_sizes_and_unseen_houses(bid):
     assert all(s.generator == "house-gen-v2" for s in plan.splits)
 
 
+@pytest.mark.parametrize("bid", V2)
+def test_committed_splits_match_their_manifests(bid):
+    """Every committed split: sha256 of both files and the planned episode count."""
+    bench = get_benchmark(bid)
+    plan = BENCHMARKS[bid]
+    assert {"val_unseen", "test", "val_seen"} <= set(bench.manifest["splits"])
+    for split, entry in bench.manifest["splits"].items():
+        for key in ("file", "gt_file"):
+            data = (bench.path / entry[key]).read_bytes()
+            assert hashlib.sha256(data).hexdigest() == entry[f"{key}_sha256"], (split, key)
+        assert entry["n_episodes"] == plan.split(split).n_episodes
+        assert entry["houses"] == plan.split(split).scene_ids
+
+
 def test_committed_val_unseen_manifest():
     bench = get_benchmark("r2r-proc-v2")
     entry = bench.manifest["splits"]["val_unseen"]

@@ -195,7 +195,7 @@ BENCHMARKS: dict[str, BenchmarkPlan] = {
     "r2r-proc-v2": _plan(
         "r2r-proc-v2", "r2r", (10819, 778, 1839, 3408),
         "R2R-CE-sized episodes on house-gen-v2 houses (L/T/U/courtyard footprints, bending "
-        "and branching hallways or none, open plan, 61 object categories): shortest-path "
+        "and branching hallways or none, open plan, 94 object categories): shortest-path "
         "references, instr-gen-v2 instructions (large lexicon, relations, attributes, "
         "distances; every claim verified).",
         "house-gen-v2", "instr-gen-v2", "v2",
