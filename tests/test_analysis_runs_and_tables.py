@@ -38,6 +38,19 @@ def test_failed_episodes_count_as_failures(tmp_path):
     assert run.metric("success").tolist() == [0.0, 1.0]
 
 
+def test_labels_ignore_how_runs_executed_and_fields_older_configs_lack(tmp_path):
+    a = write_run(tmp_path / "a", [make_record("1")],
+                  RunConfig(policy="oracle", executor="inline", policy_isolation="thread"))
+    b = write_run(tmp_path / "b", [make_record("1")], RunConfig(policy="random", shard="0/2"))
+    cfg = json.loads((a / "config.json").read_text())
+    for key in ("languages", "roles", "executor", "policy_isolation"):  # an older run's config
+        cfg["config"].pop(key)
+    (a / "config.json").write_text(json.dumps(cfg))
+    assert auto_labels(load_runs([a, b])) == ["oracle", "random"]
+    c = write_run(tmp_path / "c", [make_record("1")], RunConfig(policy="oracle", seed=3))
+    assert auto_labels(load_runs([a, c])) == ["oracle seed=0", "oracle seed=3"]
+
+
 def test_labels_and_groups(tmp_path):
     a = write_run(tmp_path / "a", [make_record("1")], RunConfig(policy="oracle"))
     b = write_run(tmp_path / "b", [make_record("1")], RunConfig(policy="random"))

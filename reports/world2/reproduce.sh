@@ -21,7 +21,7 @@ for p in oracle random blind forward tampnav; do
     --out $R/$p-sample300
 done
 for p in oracle random forward blind tampnav; do
-  tampnav-bench run --benchmark r2r-proc-v2 --policy $p --split val_unseen $W --out $R/$p
+  tampnav-bench run --benchmark r2r-proc-v2 --policy $p --split val_unseen $W --out $R/$p  # random, forward: --workers 1 at the end
 done
 
 # Figures (views of five houses, furniture variants, layout figures) and the speed figure.

@@ -21,7 +21,10 @@ import numpy as np
 from tampnav_bench.errors import TampNavError
 
 #: RunConfig fields that do not change results (the harness's ``result_key`` drops them).
-NON_RESULT_FIELDS = ("workers", "limit", "episodes", "record")
+#: Config fields that never change a result: how and where episodes execute, where the data
+#: files lie (they are matched by content), which subset of ids was asked for.
+NON_RESULT_FIELDS = ("workers", "limit", "episodes", "record", "executor", "address",
+                     "policy_isolation", "shard", "data_path", "scenes_dir")
 #: Short names used in run labels.
 SHORT_NAMES = {"depth_noise_sigma": "σ", "policy_kwargs.reasoning": "reasoning"}
 
@@ -206,11 +209,16 @@ def _fmt_value(v: Any) -> str:
     return str(v)
 
 
+def _canon(v: Any) -> str:
+    """A field value for comparison: absent (older configs) and empty lists are the same."""
+    return json.dumps(None if v in (None, [], ()) else v, sort_keys=True)
+
+
 def differing_fields(runs: Sequence[Run], exclude: Sequence[str] = ()) -> list[str]:
     """Result fields whose value is not the same in every run (sorted, ``policy`` first)."""
     flat = [result_fields(r) for r in runs]
     keys = sorted({k for f in flat for k in f} - set(exclude))
-    diff = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flat}) > 1]
+    diff = [k for k in keys if len({_canon(f.get(k)) for f in flat}) > 1]
     return sorted(diff, key=lambda k: (k != "policy", k))
 
 
