@@ -37,6 +37,7 @@ def make_bench(root: Path, n: int = 8, off_map: dict[int, str] | None = None) ->
             if nav.geodesic(a, b) > 2.0:
                 break
         path = nav.shortest_path(a, b)
+        geodesic = float(nav.geodesic(a, b))
         if off_map.get(i) == "start":
             a = np.array([250.0, -250.0])
         if off_map.get(i) == "goal":
@@ -46,7 +47,7 @@ def make_bench(root: Path, n: int = 8, off_map: dict[int, str] | None = None) ->
             episode_id=i, trajectory_id=i, scene_id=scene.scene_id,
             start_xyz=[*a, 0.0], start_yaw=float(rng.uniform(-3, 3)), goal_xyz=[*b, 0.0],
             reference_path=ref.tolist(), instruction=Instruction(f"Walk to goal {i}."),
-            info={"geodesic_distance": 3.0},
+            info={"geodesic_distance": geodesic},
         )
         episodes.append(ep)
         dense = densify(ref)

@@ -1,4 +1,3 @@
-import hashlib
 import json
 import math
 import os
@@ -11,15 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tampnav_bench.episodes.io import write_episodes, write_ground_truth
-from tampnav_bench.episodes.schema import Episode, GroundTruth, Instruction
 from tampnav_bench.harness.config import RunConfig
 from tampnav_bench.harness.results import RunDir, strip_timing
 from tampnav_bench.harness.run import run
-from tampnav_bench.metrics import densify
 
 TESTS = Path(__file__).parent
-SCENES = ("house-gen-v1-tiny-s0000", "house-gen-v1-tiny-s0001")
+sys.path.insert(0, str(Path(__file__).parent))
+from _tinybench import make_bench  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -32,52 +29,7 @@ def _importable_test_policies(monkeypatch):
 @pytest.fixture(scope="module")
 def bench_dir(tmp_path_factory):
     """A small benchmark folder on the committed tiny scenes (8 episodes)."""
-    from tampnav_bench.scenes.scene import get_scene
-
-    root = tmp_path_factory.mktemp("bench") / "tiny-test-v1"
-    root.mkdir()
-    rng = np.random.default_rng(0)
-    episodes, gts = [], {}
-    for i in range(8):
-        scene = get_scene(SCENES[i % 2], build=False)
-        nav = scene.navmap()
-        comp = nav.largest_component()
-        while True:
-            a = nav.sample_navigable(rng, component=comp)
-            b = nav.sample_navigable(rng, component=comp)
-            if nav.geodesic(a, b) > 2.0:
-                break
-        path = nav.shortest_path(a, b)
-        ref = np.column_stack([path, np.zeros(len(path))])
-        ep = Episode.from_mujoco(
-            episode_id=i, trajectory_id=i, scene_id=scene.scene_id,
-            start_xyz=[*a, 0.0], start_yaw=float(rng.uniform(-3, 3)), goal_xyz=[*b, 0.0],
-            reference_path=ref.tolist(), instruction=Instruction(f"Walk to goal {i}."),
-            info={"geodesic_distance": float(nav.geodesic(a, b))},
-        )
-        episodes.append(ep)
-        dense = densify(ref)
-        from tampnav_bench.episodes.frames import mujoco_to_habitat_pos
-
-        gts[ep.episode_id] = GroundTruth(actions=(1,) * (len(dense) - 1) + (0,),
-                                         forward_steps=len(dense) - 1,
-                                         locations=tuple(map(tuple, mujoco_to_habitat_pos(dense))))
-    write_episodes(root / "val_unseen.json.gz", episodes)
-    write_ground_truth(root / "val_unseen_gt.json.gz", gts)
-
-    def sha(p):
-        return hashlib.sha256(p.read_bytes()).hexdigest()
-
-    manifest = {
-        "benchmark_id": "tiny-test-v1", "style": "r2r", "version": 1,
-        "splits": {"val_unseen": {
-            "file": "val_unseen.json.gz", "gt_file": "val_unseen_gt.json.gz",
-            "file_sha256": sha(root / "val_unseen.json.gz"),
-            "gt_file_sha256": sha(root / "val_unseen_gt.json.gz"),
-            "houses": list(SCENES), "n_episodes": len(episodes)}},
-    }
-    (root / "benchmark.json").write_text(json.dumps(manifest))
-    return root
+    return make_bench(tmp_path_factory.mktemp("bench") / "tiny-test-v1")
 
 
 def _cfg(bench_dir, **kw):
