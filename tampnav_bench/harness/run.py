@@ -98,7 +98,7 @@ class EpisodeWorker:
             return None
         where = f"episode {ep.episode_id} in {ep.scene_id}"
         for name, p in (("start", start), ("goal", goal)):
-            if not nav.is_navigable(p) and nav._snap_near(p) is None:
+            if not nav.is_navigable(p) and not nav.answers(p):
                 return (f"{where}: {name} ({p[0]:.2f}, {p[1]:.2f}) is off the navigable map "
                         f"(inside a wall or outside the house); it cannot be scored, fix the "
                         f"episode file")
