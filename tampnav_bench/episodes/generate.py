@@ -294,6 +294,17 @@ def _rng(job: HouseJob) -> np.random.Generator:
     return np.random.default_rng([*tags, job.seed])
 
 
+def _text_rng(job: HouseJob, locs: np.ndarray) -> np.random.Generator:
+    """instr-gen-v2's stream for one path: seeded by the job and the path's own bytes.
+
+    Since revision 2 the text no longer draws from the sampler's stream, so a grammar
+    revision changes the texts only, never which paths are sampled (v1 keeps one stream).
+    """
+    tags = [zlib.crc32(t.encode()) for t in (job.benchmark_id, job.split, "text")]
+    key = zlib.crc32(np.ascontiguousarray(locs, dtype=np.float64).tobytes())
+    return np.random.default_rng([*tags, job.seed, key])
+
+
 @dataclass(frozen=True)
 class _Via:
     """Waypoints of a group of rxr paths.
@@ -549,7 +560,8 @@ class _House:
         if self.job.instructions == INSTRUCTION_GENERATOR:
             text, mentions = render(facts, self.view, style, self.rng)
         else:
-            text, mentions = render_v2(facts, self.view, locs, yaw, style, self.rng)
+            text, mentions = render_v2(facts, self.view, locs, yaw, style,
+                                       _text_rng(self.job, locs))
         return {
             "start": path[0], "yaw": yaw, "goal": path[-1], "path": path, "locations": locs,
             "geodesic": round(geo, DECIMALS), "path_length": round(length, DECIMALS),

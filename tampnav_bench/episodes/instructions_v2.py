@@ -58,6 +58,12 @@ WIDE_DOOR = 1.3
 BETWEEN_RANGE = 1.5
 #: Distance claims may be off by this share of the true distance (or 1 m, the larger).
 DISTANCE_TOLERANCE = 0.3
+#: Turn sizes a text may state in degrees, and how far (degrees) the true turn may differ.
+DEGREE_CLAIMS, DEGREE_TOLERANCE = (45, 90, 180), 20.0
+#: Mean of the R2R word budget (revision 1: 31, which gave 33.5 words; R2R-CE has 26.6).
+R2R_WORDS = 24.0
+#: Chance scale of optional descriptions in R2R texts (revision 1: 0.35; RxR: 1).
+R2R_DETAIL = 0.2
 #: Room size rules: area (m²) under ``SMALL_AREA`` is small, over ``LARGE_AREA`` large;
 #: shorter side at most ``NARROW_SIDE`` is narrow; long side / short side ≥ ``LONG_RATIO`` long.
 SMALL_AREA, LARGE_AREA, NARROW_SIDE, LONG_RATIO = 7.0, 24.0, 2.0, 2.5
@@ -332,7 +338,7 @@ class _Writer:
         self.view, self.locs, self.yaw, self.facts = view, locs, yaw, facts
         self.rng, self.style = rng, style
         #: Scales the chance of optional descriptions (short R2R texts, rich RxR ones).
-        self.detail = 0.35 if style == "r2r" else 1.0
+        self.detail = R2R_DETAIL if style == "r2r" else 1.0
         self.mentions: dict[str, Any] = {
             "rooms": [], "doors": [], "turns": [], "landmarks": [], "stop": None,
             "room_words": [], "relations": [], "room_refs": [], "distances": [],
@@ -519,6 +525,10 @@ class _Writer:
 
     def turn(self, t: Turn) -> str:
         self.mentions["turns"].append({"at": t.at, "dir": t.direction})
+        if not t.slight and self.chance(0.15):
+            said = self._degrees(t)
+            if said:
+                return said
         if t.direction == "around":
             return self.pick(lx.AROUND)
         if t.slight:
@@ -530,6 +540,20 @@ class _Writer:
         if self.chance(0.12):
             turn = self.pick(("immediately ", "quickly ", "then ", "now ", "soon ")) + turn
         return turn
+
+    def _degrees(self, t: Turn) -> str | None:
+        """"turn ninety degrees to the left", "do a one-eighty": the turn's size, when a
+        stated size is within :data:`DEGREE_TOLERANCE` of it (recorded on the turn)."""
+        size = abs(math.degrees(t.angle))
+        claim = min(DEGREE_CLAIMS, key=lambda c: abs(c - size))
+        if abs(claim - size) > DEGREE_TOLERANCE or (claim == 180) != (t.direction == "around"):
+            return None
+        self.mentions["turns"][-1]["degrees"] = claim
+        d = t.direction
+        if claim == 180:
+            return self.pick(lx.DEGREES_180)
+        spin = lx.SPIN[d] if d in lx.SPIN else ("",)
+        return self.pick(lx.DEGREES[claim]).format(d=d, c=self.pick(spin))
 
     def distance(self, a: int, b: int) -> str:
         metres = path_distance(self.locs, a, b)
@@ -750,12 +774,30 @@ def _between(w: _Writer, v: Visit, lm: Landmark) -> tuple[str, str] | None:
 
 def _start_clauses(w: _Writer) -> list[Clause]:
     a = w.facts.start_angle
+    if abs(a) >= math.radians(50) and w.chance(0.25):
+        said = _start_degrees(w, a)
+        if said:
+            return [Clause(said)]
     if abs(a) >= math.radians(140):
         return [Clause(w.pick(lx.AROUND))]
     if abs(a) >= math.radians(50):
         d = "left" if a > 0 else "right"
         return [Clause(w.pick(lx.TURN + ("face {d}", "turn to face {d}")).format(d=d))]
     return []
+
+
+def _start_degrees(w: _Writer, angle: float) -> str | None:
+    """The start turn by its size ("turn ninety degrees to the left"), recorded as
+    ``start_turn``; None when no stated size is within DEGREE_TOLERANCE of it."""
+    size = abs(math.degrees(angle))
+    claim = min(DEGREE_CLAIMS, key=lambda c: abs(c - size))
+    if abs(claim - size) > DEGREE_TOLERANCE:
+        return None
+    d = "left" if angle > 0 else "right"
+    w.mentions["start_turn"] = {"dir": d, "degrees": claim}
+    if claim == 180:
+        return w.pick(lx.DEGREES_180)
+    return w.pick(lx.DEGREES[claim]).format(d=d, c=w.pick(lx.SPIN[d]))
 
 
 def _start_context(w: _Writer) -> str | None:
@@ -783,12 +825,11 @@ def _stop_clause(w: _Writer, entered: bool, with_side: bool) -> Clause:
         w.mentions["stop"] = {"kind": "landmark", "id": lm.obj_id, "room": last.rooms[0]}
         phrase = w.landmark(lm)
         if lm.side == "ahead" and w.chance(0.5):
-            rel = w.pick(("in front of", "facing", "right in front of", "just before"))
+            rel = w.pick(lx.IN_FRONT)
         elif with_side and lm.side in ("left", "right") and w.chance(0.5):
             return Clause(f"{verb} with the {phrase} {w.side(lm.side)}")
         else:
-            rel = w.pick(("next to", "beside", "by", "near", "close to", "alongside",
-                          "right next to", "just by"))
+            rel = w.pick(lx.NEAR)
         if w.chance(0.25):
             return Clause(w.pick(("your {g} is {r} the {p}", "the {g} is {r} the {p}",
                                   "you'll finish {r} the {p}", "end your walk {r} the {p}",
@@ -865,7 +906,7 @@ def render_r2r(w: _Writer) -> str:
     """
     f = w.facts
     visits = f.visits
-    budget = float(np.clip(w.rng.normal(31.0, 9.0), 13.0, 60.0)) - 7.0
+    budget = float(np.clip(w.rng.normal(R2R_WORDS, 9.0), 12.0, 60.0)) - 7.0
     clauses = _start_clauses(w)
 
     def optional(make: Any) -> bool:
@@ -888,7 +929,7 @@ def render_r2r(w: _Writer) -> str:
         if nxt is None or nxt.slight or w.chance(0.7) or first.type == "hallway":
             clauses.append(_exit_clause(w, first))
     middle = visits[1:-1]
-    most = 1 if len(visits) > 4 else 2
+    most = 1 if len(visits) > 3 else 2
     if len(middle) > most:
         keep = sorted(sorted(range(len(middle)),
                              key=lambda j: (middle[j].entry_turn is None, j))[:most])
@@ -927,8 +968,13 @@ def render_r2r(w: _Writer) -> str:
     max_per = 2 if len(clauses) <= 5 else 3
     sents = _sentences(clauses, w, max_per)
     for k in range(1, len(sents)):
-        if w.chance(0.08) and not sents[k].lower().startswith(_SUB_STARTS):
+        if sents[k].lower().startswith(_SUB_STARTS):
+            continue
+        r = w.rng.random()
+        if r < 0.08:
             sents[k] = w.pick(lx.LEADS) + _lower(sents[k])
+        elif r < 0.2:
+            sents[k] = w.pick(lx.NEXT) + ", " + _lower(sents[k])
     if sents and not sents[0].lower().startswith(_SUB_STARTS) and w.chance(0.2):
         context = _start_context(w)
         if context:
@@ -937,6 +983,8 @@ def render_r2r(w: _Writer) -> str:
         sents[0] = w.pick(lx.OPENERS) + _lower(sents[0])
     while len(sents) > 4:
         sents[-2:] = [sents[-2] + w.pick((", then ", " and ")) + _lower(sents[-1])]
+    if len(sents) < 4 and w.chance(0.12):
+        sents.append(w.pick(lx.DONE))
     return _finish(sents, w)
 
 
@@ -1146,6 +1194,7 @@ def verify_mentions_v2(
             problems.append(f"room {name!r}: {word!r} not in the text")
     problems += _verify_room_refs(view, mentions.get("room_refs", []), low)
     problems += _verify_relations(view, locs, start_yaw, style, mentions)
+    problems += _verify_turn_degrees(view, locs, start_yaw, style, mentions)
     widths = {d.door_id: d.width for d in view.spec.doors}
     for door_id, word in mentions.get("door_words", []):
         wdt = widths.get(door_id, 0.0)
@@ -1187,7 +1236,8 @@ def _verify_room_refs(view: HouseView, refs: list[dict[str, Any]], low: str) -> 
             if ref["role"] not in room_roles(view, name) or not unique_role(view, name,
                                                                              ref["role"]):
                 problems.append(f"room {name!r}: is not the one {ref['role']} room")
-            if ref["phrase"] not in lx.ROOM_ROLE_NAMES[ref["role"]] or ref["phrase"] not in low:
+            if (ref["phrase"] not in lx.ROOM_ROLE_NAMES[ref["role"]]
+                    or ref["phrase"].lower() not in low):
                 problems.append(f"room {name!r}: {ref['phrase']!r} not a {ref['role']} name "
                                 "in the text")
         elif ref["kind"] == "size":
@@ -1241,6 +1291,32 @@ def _verify_relations(view: HouseView, locs: np.ndarray, yaw: float, style: str,
             a, b = (sides.get(i) for i in rel["ids"])
             if {a, b} != {"left", "right"}:
                 problems.append(f"between: landmarks {rel['ids']} are {a} and {b}")
+    return problems
+
+
+def _verify_turn_degrees(view: HouseView, locs: np.ndarray, yaw: float, style: str,
+                         mentions: dict[str, Any]) -> list[str]:
+    """Each turn stated in degrees is a turn of the path within DEGREE_TOLERANCE of it."""
+    said = [t for t in mentions.get("turns", []) if "degrees" in t]
+    start = mentions.get("start_turn")
+    if not said and not start:
+        return []
+    facts = describe_path(view, locs, yaw, style)
+    problems = []
+    if start:
+        a = facts.start_angle
+        size = abs(math.degrees(a))
+        if (abs(size - start["degrees"]) > DEGREE_TOLERANCE
+                or (start["degrees"] != 180 and (a > 0) != (start["dir"] == "left"))):
+            problems.append(f"start turn: says {start['degrees']} degrees {start['dir']}, "
+                            f"the start heading is {math.degrees(a):.0f} degrees off the path")
+    angles = {t.at: abs(math.degrees(t.angle)) for v in facts.visits
+              for t in (*v.turns, v.entry_turn) if t is not None}
+    for t in said:
+        true = angles.get(t["at"])
+        if true is None or abs(true - t["degrees"]) > DEGREE_TOLERANCE:
+            problems.append(f"turn at {t['at']}: says {t['degrees']} degrees, path turns "
+                            f"{'no turn' if true is None else f'{true:.0f} degrees'}")
     return problems
 
 

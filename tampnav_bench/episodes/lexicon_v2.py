@@ -499,3 +499,323 @@ FEATURES: dict[str, tuple[str, ...]] = {
 #: Ways of putting an instruction step, said before an imperative.
 LEADS = ("you'll want to ", "you need to ", "you should ", "go ahead and ", "make sure to ",
          "try to ", "be sure to ", "you will need to ", "just ", "simply ")
+
+
+# --------------------------------------------------------------------------- revision 2
+# instr-gen-v2 revision 2 (2026-12-15): more of the words people use for the same motions,
+# places and things. Every addition keeps the rules above (one category per noun, one palette
+# colour per colour name, no claim a rule cannot check); measured on r2r-proc-v2 val_unseen,
+# revision 1 used 822 distinct words, the issue's target is 1,000.
+
+def _more(table: tuple[str, ...], *extra: str) -> tuple[str, ...]:
+    """``table`` followed by the ``extra`` entries it does not have yet (order kept)."""
+    return (*table, *(e for e in extra if e not in table))
+
+
+MOVE = _more(MOVE, "march", "trek", "pace", "tread", "roam", "mosey", "trot", "shuffle",
+             "hurry", "scoot", "journey", "progress", "push on", "keep moving", "go on",
+             "move ahead", "move forward", "go forward", "walk forward", "head forward",
+             "walk ahead", "go ahead", "keep heading", "walk on", "hike")
+ENTER = _more(ENTER, "go inside", "step inside", "walk inside", "head inside", "enter into",
+              "walk right into", "go right into", "make your way inside", "proceed inside",
+              "cross into", "move on into", "carry on into", "continue on into",
+              "walk on into", "arrive in", "wander on into", "stride into", "venture into",
+              "amble into", "march into", "step right into", "go on into")
+EXIT = _more(EXIT, "emerge from", "exit out of", "proceed out of", "continue out of",
+             "slip out of", "duck out of", "walk away from", "vacate", "make an exit from",
+             "stroll out of", "wander out of", "stride out of", "pass out of", "march out of", "get yourself out of")
+CROSS = _more(CROSS, "walk straight across", "pass straight through", "proceed through",
+              "proceed across", "travel through", "travel across", "wander through",
+              "amble through", "stride through", "stride across", "make your way across",
+              "journey through", "keep going through", "carry on through", "walk right through",
+              "go right through", "go straight through", "move across", "trek through",
+              "hurry through", "navigate through", "march through", "hike across")
+ALONG = _more(ALONG, "proceed along", "continue along", "stroll along", "travel along",
+              "wander down", "amble down", "stride down", "go straight down",
+              "make your way along", "carry on down", "keep walking down", "keep going down",
+              "move down", "trek down", "follow the length of", "go the length of",
+              "navigate down", "march down", "hurry down", "walk all the way down",
+              "go all the way down")
+PASS = _more(PASS, "stroll by", "amble past", "wander past", "stride past", "proceed past",
+             "travel past", "move by", "head by", "keep walking past", "carry on past",
+             "step past", "brush past", "edge past", "squeeze past", "sweep past",
+             "cruise past", "breeze past", "march past", "hurry past", "walk on past",
+             "go on past")
+STOP = _more(STOP, "come to a standstill", "rest", "settle", "park yourself", "plant yourself",
+             "freeze", "stop and wait", "stop moving", "cease walking",
+             "take your place", "position yourself", "station yourself", "wait patiently",
+             "linger")
+TOWARD = _more(TOWARD, "straight toward", "straight towards", "directly toward",
+               "over towards", "across to", "on toward", "on towards", "ahead toward",
+               "right up to", "all the way to", "as far as")
+TURN = _more(TURN, "swivel {d}", "spin {d}", "twist {d}", "swing to the {d}", "veer to the {d}",
+             "cut {d}", "go to your {d}", "head to your {d}", "turn towards the {d}",
+             "turn towards your {d}", "steer {d}", "wheel {d}", "curl {d}", "turn off {d}",
+             "bank {d}", "branch off {d}", "make your way {d}", "go off to the {d}")
+SLIGHT = _more(SLIGHT, "bend {d}", "edge {d}", "lean {d}", "fork {d}", "keep to the {d}",
+               "stay {d}", "go slightly {d}", "head slightly {d}", "tilt {d}", "ease {d}",
+               "slant {d}", "nudge {d}", "go a little {d}", "turn a bit {d}",
+               "turn a little to the {d}", "swerve {d}", "move slightly {d}",
+               "angle slightly to the {d}")
+SHARP = _more(SHARP, "turn hard {d}", "whip {d}", "swing hard {d}", "cut sharply {d}",
+              "take a steep {d}", "make an abrupt {d}", "turn abruptly {d}",
+              "take a tight {d} turn", "take a hairpin {d}", "swing sharply {d}",
+              "make a tight {d}")
+AROUND = _more(AROUND, "turn round", "about-turn", "swing around", "turn yourself around",
+               "flip around", "spin round", "pivot around", "rotate around", "wheel around",
+               "face the opposite way", "face the opposite direction", "turn back",
+               "swivel around", "do an about-turn")
+SIDE = _more(SIDE, "on your {d} hand", "at the {d}", "off to the {d}", "over on your {d}",
+             "over to your {d}", "along your {d}", "along the {d} side", "to the {d} side",
+             "on the {d} side of you", "to your {d}-hand side", "over on the {d}",
+             "just to your {d}", "on your immediate {d}")
+AHEAD = _more(AHEAD, "in front", "straight in front of you", "just in front of you",
+              "right ahead", "further ahead", "directly before you", "before you",
+              "right before you", "a little ahead",
+              "facing you", "in your path")
+DOOR = _more(DOOR, "door opening", "gap", "threshold", "portal", "way through", "open door",
+             "passage door", "exit", "doorwell")
+WIDE_DOOR = _more(WIDE_DOOR, "arch", "wide arch", "big opening", "generous opening",
+                  "open passage", "wide gap", "open arch", "wide entrance", "broad archway",
+                  "large archway", "grand opening", "huge opening")
+NARROW_DOOR = _more(NARROW_DOOR, "tight doorway", "skinny doorway", "slender doorway",
+                    "narrow opening", "small door", "little doorway", "thin doorway")
+BROAD_DOOR = _more(BROAD_DOOR, "roomy doorway", "large doorway", "big doorway", "broad door",
+                   "wide door", "generous opening", "spacious doorway")
+MANNER = _more(MANNER, "forward", "onward", "leisurely", "purposefully", "quietly",
+               "cautiously", "swiftly", "promptly", "smoothly", "confidently", "unhurriedly",
+               "steadily forward")
+APPROX = _more(APPROX, "close to", "almost", "just about", "more or less", "somewhere around",
+               "something like")
+NEXT = _more(NEXT, "Subsequently", "Thereafter", "Following that", "Shortly after",
+             "Moments later", "Further on", "A bit later", "Eventually", "Soon",
+             "Beyond that", "After this", "Having done that", "With that done", "Now then")
+DONE = _more(DONE, "You have reached your destination.", "You've made it.",
+             "Your journey ends here.", "That completes the route.", "This marks the end.",
+             "Job done.", "The walk is over.", "Nothing more to do.", "That's it.",
+             "That is all.", "You can rest now.", "Mission accomplished.",
+             "Well done, you are there.", "That is the end of the route.")
+SEE = _more(SEE, "you're going to see", "you will observe", "you'll encounter",
+            "watch for", "you will come upon", "you'll pass by", "keep your eyes peeled for",
+            "be on the lookout for", "you will spot", "you will walk past", "there is",
+            "you'll catch sight of", "you should notice", "you might notice")
+GOAL = _more(GOAL, "finish line", "resting place", "final position", "arrival point",
+             "journey's end", "final destination", "stopping place", "last stop")
+OPENERS = _more(OPENERS, "Hi, ", "Hello, ", "Right, ", "Good, ", "OK, ", "Alright now, ",
+                "Okay then, ", "Hey, ", "To get there, ", "Starting off, ", "Right then, ",
+                "Here we go: ", "Let's see, ")
+LEADS = _more(LEADS, "I want you to ", "I'd like you to ", "you're going to ",
+              "you are going to ", "your task is to ", "please ", "kindly ", "now ",
+              "you must ", "you have to ", "the next step is to ", "it's time to ",
+              "remember to ", "don't forget to ")
+
+for _t, _more_words in {
+    "bedroom": ("bedchamber", "sleeping quarters", "sleeping area"),
+    "bathroom": ("toilet room", "wash room", "WC"),
+    "kitchen": ("kitchenette", "galley", "kitchen space"),
+    "living_room": ("front room", "lounge room", "TV room", "parlour", "parlor",
+                    "sitting area", "lounge area", "living space", "day room"),
+    "dining_room": ("dining space", "dinette", "dining nook"),
+    "office": ("workspace", "work room", "office room", "computer room", "studio"),
+    "hallway": ("walkway", "connecting hallway", "hall corridor"),
+    "laundry": ("laundry area", "utility area", "washing room", "laundry space"),
+    "closet": ("store room", "box room", "wardrobe room", "storage space", "storage closet"),
+    "entryway": ("entry hall", "reception hall", "entrance area", "front entrance", "lobby"),
+    "open_plan": ("open space", "open living area", "open plan room", "combined living space"),
+    "stairwell": ("staircase hall", "stair landing", "stairway hall"),
+}.items():
+    ROOM_NAMES[_t] = _more(ROOM_NAMES[_t], *_more_words)
+
+for _r, _more_words in {
+    "master": ("largest bedroom", "master suite", "principal bedroom"),
+    "nursery": ("baby nursery", "infant's room"),
+    "kids": ("kids room", "kid's room", "children's bedroom", "child's room"),
+    "ensuite": ("attached bath", "private bathroom", "en suite"),
+    "powder": ("guest bathroom", "guest loo", "guest WC"),
+    "library": ("book-lined room", "room full of books"),
+    "eat_in": ("kitchen dining area", "dine-in kitchen", "family kitchen"),
+    "mudroom": ("boot-room", "coat room"),
+    "stair_hall": ("staircase hall", "hallway with the stairs", "hall with the stairs"),
+    "gym": ("fitness room", "gym", "exercise space", "training room"),
+    "music": ("music studio",),
+    "games": ("rec room", "recreation room", "games area"),
+}.items():
+    ROOM_ROLE_NAMES[_r] = _more(ROOM_ROLE_NAMES[_r], *_more_words)
+
+for _s, _more_words in {
+    "small": ("modest", "cosy", "cozy", "snug", "petite", "poky"),
+    "large": ("vast", "sizeable", "ample", "expansive", "grand", "massive"),
+    "narrow": ("skinny", "tight"),
+    "long": ("extended", "stretched-out"),
+}.items():
+    ROOM_SIZE_WORDS[_s] = _more(ROOM_SIZE_WORDS[_s], *_more_words)
+
+for _a, _more_words in {
+    "tall": ("lofty", "tall-standing"),
+    "short": ("low-slung", "stubby", "stumpy"),
+    "large": ("massive", "hefty", "sizeable", "bulky", "chunky"),
+    "small": ("tiny", "compact", "mini", "diminutive", "dinky"),
+    "wide": ("extra-wide", "wide-set"),
+    "narrow": ("thin", "skinny"),
+    "long": ("lengthy", "elongated"),
+}.items():
+    OBJECT_ATTR_WORDS[_a] = _more(OBJECT_ATTR_WORDS[_a], *_more_words)
+
+for _p, _more_words in {
+    "corner": ("in a corner", "set in the corner", "placed in the corner",
+               "sitting in the corner", "wedged into the corner"),
+    "wall": ("flush against the wall", "lined up against the wall", "set against the wall",
+             "placed along the wall", "backed against the wall", "next to the wall"),
+    "middle": ("in the centre", "in the center", "at the center of the room",
+               "in the heart of the room", "right in the middle of the room",
+               "standing in the middle of the room", "placed centrally"),
+}.items():
+    OBJECT_PLACE_WORDS[_p] = _more(OBJECT_PLACE_WORDS[_p], *_more_words)
+
+for _k, _more_words in {
+    "sofa": ("divan",),
+    "coffee_table": ("tea table", "lounge table"),
+    "desk": ("study desk", "computer desk", "workstation"),
+    "dresser": ("drawer unit", "set of drawers", "tallboy"),
+    "fridge": ("fridge-freezer",),
+    "kitchen_counter": ("benchtop", "counter top", "kitchen bench"),
+    "lamp": ("floor light", "standard lamp", "uplighter"),
+    "nightstand": ("bedside stand", "night stand", "bedside locker"),
+    "office_chair": ("task chair", "rolling chair", "revolving chair"),
+    "plant": ("potted shrub", "greenery", "pot of greenery"),
+    "rug": ("throw rug", "runner rug"),
+    "shoe_rack": ("shoe organiser", "rack for shoes", "shoe storage"),
+    "shower": ("shower cabin", "shower enclosure", "walk-in shower", "shower booth"),
+    "sink": ("wash basin", "hand basin", "wash hand basin"),
+    "stove": ("hob", "kitchen range", "range cooker", "stovetop"),
+    "toilet": ("toilet bowl", "toilet seat"),
+    "tv": ("telly", "TV set"),
+    "tv_stand": ("TV unit", "TV cabinet", "TV console", "media unit", "television stand"),
+    "wardrobe": ("wardrobe cabinet", "clothes wardrobe"),
+    "washing_machine": ("front loader", "laundry washer"),
+    "dryer": ("drying machine", "clothes drier"),
+    "shelf": ("set of shelves", "shelf unit"),
+    "cabinet": ("storage cupboard", "cabinet unit"),
+    "painting": ("art piece", "piece of art", "framed painting", "framed artwork", "wall art",
+                 "art print"),
+    "side_table": ("occasional table", "lamp table"),
+    "laundry_basket": ("washing basket", "laundry bin", "linen basket"),
+    "oven": ("built-in oven", "oven unit"),
+    "dishwasher": ("dishwashing machine",),
+    "towel_rack": ("towel holder", "towel stand"),
+    "trash_can": ("rubbish bin", "trash bin", "waste bin", "dustbin", "garbage bin",
+                  "litter bin"),
+    "vase": ("urn", "decorative vase"),
+    "clock": ("timepiece",),
+    "piano": ("pianoforte", "piano keyboard"),
+    "storage_box": ("storage bin", "storage container"),
+    "window": ("pane of glass", "glazed window"),
+    "stairs": ("steps", "set of stairs", "flight of steps"),
+    "fireplace": ("chimney breast", "fire surround"),
+    "radiator": ("heating radiator", "wall heater"),
+    "ottoman": ("foot stool", "footrest", "hassock"),
+    "stool": ("counter stool", "perch stool"),
+    "filing_cabinet": ("file drawers", "filing drawers"),
+    "umbrella_stand": ("umbrella rack", "umbrella bucket"),
+    "console_table": ("entry table", "entryway table", "sofa table"),
+    "aquarium": ("fishtank",),
+    "globe": ("terrestrial globe", "globe of the world", "spinning globe"),
+    "floor_cushion": ("sitting cushion", "floor pillow"),
+    "crib": ("baby cot", "cradle", "infant bed"),
+    "toy_chest": ("toy trunk", "toy storage", "box of toys"),
+    "ironing_board": ("ironing table", "iron board"),
+    "kitchen_island": ("island counter", "center island", "centre island", "island unit"),
+    "sideboard": ("buffet cabinet",),
+    "display_cabinet": ("curio cabinet", "vitrine", "showcase", "glass-fronted cabinet"),
+    "exercise_bike": ("exercise bicycle", "cycling machine", "fitness bike"),
+    "treadmill": ("walking machine", "jogging machine"),
+    "pool_table": ("billiards table",),
+    "ping_pong_table": ("ping-pong table",),
+    "drum_kit": ("drums",),
+    "grandfather_clock": ("floor clock",),
+    "bar_cart": ("drinks cart", "bar trolley", "tea trolley"),
+    "wine_rack": ("wine shelf", "wine holder", "rack of wine"),
+    "easel": ("art easel", "drawing easel"),
+    "standing_fan": ("fan", "floor-standing fan"),
+    "water_cooler": ("drinking water dispenser",),
+    "speaker": ("tower speaker", "stereo speaker"),
+    "air_purifier": ("air cleaner", "purifier"),
+    "vacuum_cleaner": ("upright vacuum",),
+    "printer": ("office printer",),
+    "bird_cage": ("budgie cage", "bird's cage"),
+    "dog_bed": ("dog cushion", "pet cushion"),
+    "cat_tree": ("cat climber", "cat scratching post"),
+    "recliner": ("reclining armchair",),
+    "chaise_longue": ("chaise", "lounger", "fainting couch"),
+    "rocking_chair": ("rocking seat",),
+    "suitcase": ("luggage", "travel bag"),
+    "step_ladder": ("ladder",),
+    "drying_rack": ("airer", "laundry rack"),
+    "magazine_rack": ("magazine holder", "magazine stand"),
+    "log_basket": ("wood basket", "log holder"),
+    "plant_stand": ("flower pedestal",),
+    "dollhouse": ("doll house", "miniature house"),
+    "punching_bag": ("punchbag",),
+    "record_player": ("vinyl player", "record deck", "phonograph"),
+    "statue": ("bust", "marble bust"),
+}.items():
+    NOUNS[_k] = _more(NOUNS[_k], *_more_words)
+
+#: Where the walk ends beside a landmark, and in front of one that is ahead.
+NEAR = ("next to", "beside", "by", "near", "close to", "alongside", "right next to", "just by",
+        "right beside", "just next to", "immediately beside", "within reach of", "adjacent to",
+        "up close to", "near to", "just beside")
+IN_FRONT = ("in front of", "facing", "right in front of", "just before", "directly in front of",
+            "just in front of", "straight in front of", "opposite")
+#: Turns stated by size (see ``instructions_v2.DEGREE_CLAIMS``); ``{d}`` left or right, ``{c}``
+#: the matching rotation word.
+SPIN = {"left": ("anticlockwise", "counterclockwise", "counter-clockwise"),
+        "right": ("clockwise",)}
+DEGREES: dict[int, tuple[str, ...]] = {
+    90: ("turn ninety degrees to the {d}", "make a ninety-degree {d} turn",
+         "turn {d} at a right angle", "make a quarter turn to the {d}",
+         "turn {d} by ninety degrees", "do a quarter turn {d}", "rotate ninety degrees {c}",
+         "make a right-angle turn to the {d}", "turn a quarter {c}"),
+    45: ("turn forty-five degrees to the {d}", "make a forty-five degree turn {d}",
+         "turn {d} by about forty-five degrees", "rotate forty-five degrees {c}",
+         "angle forty-five degrees to the {d}"),
+}
+DEGREES_180 = ("turn a hundred and eighty degrees", "do a one-eighty", "make a half turn",
+               "turn through a hundred and eighty degrees", "turn in a half circle")
+
+for _c, _more_words in {
+    "red": ("brick red", "rust red", "garnet", "vermilion"),
+    "blue": ("ultramarine", "denim blue", "electric blue"),
+    "green": ("forest green", "lime green", "shamrock green"),
+    "yellow": ("daffodil yellow", "banana yellow", "straw yellow"),
+    "white": ("alabaster", "paper white", "cotton white"),
+    "black": ("raven black", "midnight black", "carbon black"),
+    "grey": ("cloud grey", "fog grey", "concrete grey"),
+    "brown": ("walnut brown", "toffee", "caramel", "hazel"),
+    "orange": ("copper", "rust orange", "carrot orange", "papaya"),
+    "purple": ("mulberry", "magenta", "damson"),
+    "pink": ("raspberry pink", "shell pink", "peony pink"),
+    "beige": ("sand", "stone beige", "linen"),
+    "navy": ("marine blue", "admiral blue", "dusk blue"),
+    "teal": ("dark cyan", "spruce"),
+    "maroon": ("merlot", "cranberry", "beetroot"),
+    "olive": ("avocado", "fern green", "lichen green"),
+    "turquoise": ("caribbean blue", "robin's egg blue", "aquamarine"),
+    "coral": ("living coral", "watermelon", "grapefruit pink"),
+    "cream": ("champagne", "magnolia", "porcelain"),
+    "charcoal": ("iron grey", "lead grey", "storm grey"),
+    "lavender": ("periwinkle", "pale violet", "thistle"),
+    "mint": ("sea green", "pale jade", "duck-egg green"),
+    "mustard": ("turmeric", "goldenrod", "dijon"),
+}.items():
+    COLOUR_NAMES[_c] = _more(COLOUR_NAMES[_c], *_more_words)
+
+for _t, _more_words in {
+    "living_room": ("drawing room", "salon"),
+    "bathroom": ("bathing room",),
+    "dining_room": ("dining hall",),
+    "office": ("study room",),
+    "closet": ("cubby", "storage nook"),
+    "entryway": ("front lobby", "entrance lobby"),
+}.items():
+    ROOM_NAMES[_t] = _more(ROOM_NAMES[_t], *_more_words)
