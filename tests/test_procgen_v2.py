@@ -5,6 +5,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from tampnav_bench.scenes import polygons as pg
 from tampnav_bench.scenes.categories import OBJECT_CLASSES, class_id
 from tampnav_bench.scenes.procgen import HOUSE_GENERATORS, generate_house, generate_house_v2
 from tampnav_bench.scenes.procgen import floorplan_v2 as fp2
@@ -53,10 +54,10 @@ def test_rooms_stay_inside_the_footprint_and_do_not_overlap():
     spec = generate_house_v2(2006, "large")
     cells = Counter()
     for r in spec.rooms:
-        xs, ys = zip(*r.polygon)
-        for x in np.arange(min(xs), max(xs), 0.5):
-            for y in np.arange(min(ys), max(ys), 0.5):
-                cells[(round(x, 2), round(y, 2))] += 1
+        for x0, y0, x1, y1 in pg.pieces(r.polygon):  # an L room: both parts
+            for x in np.arange(x0, x1, 0.5):
+                for y in np.arange(y0, y1, 0.5):
+                    cells[(round(x, 2), round(y, 2))] += 1
     assert max(cells.values()) == 1
 
 

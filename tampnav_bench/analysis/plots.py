@@ -71,6 +71,8 @@ def draw_basemap(ax, scene, *, objects: bool = True) -> None:
     import numpy as np
     from matplotlib.patches import Polygon, Rectangle
 
+    from tampnav_bench.scenes import polygons as pg
+
     spec = scene.spec
     for r in spec.rooms:
         ax.add_patch(Polygon(np.array(r.polygon), closed=True, fc="#f2f2f0", ec="none",
@@ -84,11 +86,11 @@ def draw_basemap(ax, scene, *, objects: bool = True) -> None:
         ax.plot([w.p0[0], w.p1[0]], [w.p0[1], w.p1[1]], color="#333", lw=1.6, zorder=3,
                 solid_capstyle="butt")
     for r in spec.rooms:
-        xy = np.array(r.polygon)
-        c = (xy.min(axis=0) + xy.max(axis=0)) / 2
-        if xy[:, 0].max() - xy[:, 0].min() < 2.6:  # no room for a label
+        # Over the room's largest rectangle (its box, or the larger part of an L).
+        bx0, by0, bx1, by1 = max(pg.pieces(r.polygon), key=lambda b: (b[2] - b[0]) * (b[3] - b[1]))
+        if bx1 - bx0 < 2.6:  # no room for a label
             continue
-        ax.text(c[0], xy.max(axis=0)[1] - 0.25, r.name.replace("_", " "), fontsize=4.5,
+        ax.text((bx0 + bx1) / 2, by1 - 0.25, r.name.replace("_", " "), fontsize=4.5,
                 ha="center", va="top", color="#777", zorder=2)
     (bx0, by0), (bx1, by1) = spec.bounds
     ax.set_xlim(bx0 - 0.3, bx1 + 0.3)

@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from tampnav_bench.episodes.frames import wrap_angle
+from tampnav_bench.scenes import polygons as pg
 from tampnav_bench.scenes.spec import HouseSpec, ObjectInstance
 from tampnav_bench.sim.agent import GROUP_FURNITURE_INSTANCE, GROUP_STRUCTURE
 
@@ -170,6 +171,10 @@ class HouseView:
         self.rects = np.array(
             [[*np.min(r.polygon, axis=0), *np.max(r.polygon, axis=0)] for r in spec.rooms]
         )
+        # Non-rectangular (L) rooms: the rectangles of their bounding box outside the room.
+        self.notches = {i: n for i, r in enumerate(spec.rooms)
+                        if len(r.polygon) > 4 and (n := pg.notches(r.polygon))}
+        self.areas = [pg.area(r.polygon) for r in spec.rooms]
         self.objects = {o.instance_id: o for o in spec.objects}
         self.vis_geom = {}
         for o in spec.objects:
@@ -197,7 +202,52 @@ class HouseView:
             & (p[:, None, 1] >= r[None, :, 1] + inset)
             & (p[:, None, 1] <= r[None, :, 3] - inset)
         )
+        for i in self.notches:  # L rooms: not in their missing corner
+            inside[:, i] &= pg.contains(self.spec.rooms[i].polygon, p, inset)
         return np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
+
+    def is_rect(self, i: int) -> bool:
+        """Whether room ``i`` is a rectangle (its polygon is its bounding box)."""
+        return i not in self.notches
+
+    def room_centre(self, i: int) -> tuple[float, float]:
+        """Centre of room ``i``: of its box for a rectangle, the area centroid for an L."""
+        if self.is_rect(i):
+            x0, y0, x1, y1 = self.rects[i]
+            return (x0 + x1) / 2, (y0 + y1) / 2
+        return pg.centroid(self.spec.rooms[i].polygon)
+
+    def contains(self, i: int, xy: np.ndarray) -> bool:
+        """Whether point ``xy`` lies in room ``i``.
+
+        Always true for rectangles: callers pass points of the room's box.
+        """
+        return self.is_rect(i) or bool(pg.contains(self.spec.rooms[i].polygon, xy)[0])
+
+    def wall_gaps(self, i: int, lo: np.ndarray, hi: np.ndarray
+                  ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Gaps from a box (lo, hi corners) inside room ``i`` to the walls facing it.
+
+        ((west, east), (south, north)); a rectangle's are those to its box sides, an L's
+        those to the nearest polygon edge on each side whose span overlaps the box.
+        """
+        x0, y0, x1, y1 = self.rects[i]
+        if self.is_rect(i):
+            return (lo[0] - x0, x1 - hi[0]), (lo[1] - y0, y1 - hi[1])
+        poly = self.spec.rooms[i].polygon
+        west = east = south = north = math.inf
+        for (ax, ay), (bx, by) in zip(poly, (*poly[1:], poly[0])):
+            if ax == bx and min(ay, by) < hi[1] and max(ay, by) > lo[1]:
+                if ax <= lo[0] + 1e-9:
+                    west = min(west, lo[0] - ax)
+                elif ax >= hi[0] - 1e-9:
+                    east = min(east, ax - hi[0])
+            elif ay == by and min(ax, bx) < hi[0] and max(ax, bx) > lo[0]:
+                if ay <= lo[1] + 1e-9:
+                    south = min(south, lo[1] - ay)
+                elif ay >= hi[1] - 1e-9:
+                    north = min(north, ay - hi[1])
+        return (west, east), (south, north)
 
     def objects_in(self, room: str) -> list[int]:
         """Instance ids of the objects in a room."""

@@ -152,16 +152,17 @@ def object_attributes(view: HouseView, obj_id: int) -> set[str]:
             elif f <= 0.2 and bottom:
                 out.add(bottom)
     if obj.room in view.room_index:
-        x0, y0, x1, y1 = view.rects[view.room_index[obj.room]]
-        gx = (lo[0] - x0, x1 - hi[0])
-        gy = (lo[1] - y0, y1 - hi[1])
+        i = view.room_index[obj.room]
+        x0, y0, x1, y1 = view.rects[i]
+        gx, gy = view.wall_gaps(i, lo, hi)  # an L room: gaps to its own walls, notch included
         if min(gx) <= 0.35 and min(gy) <= 0.35:
             out.add("corner")
         elif min(gx + gy) <= 0.15:
             out.add("wall")
         c = (lo[:2] + hi[:2]) / 2
-        if (abs(c[0] - (x0 + x1) / 2) <= 0.2 * (x1 - x0) and abs(c[1] - (y0 + y1) / 2)
-                <= 0.2 * (y1 - y0) and min(gx + gy) >= 0.5):
+        cx, cy = view.room_centre(i)  # an L room: its centroid, and c must lie in the L
+        if (abs(c[0] - cx) <= 0.2 * (x1 - x0) and abs(c[1] - cy)
+                <= 0.2 * (y1 - y0) and min(gx + gy) >= 0.5 and view.contains(i, c)):
             out.add("middle")
     return out
 
@@ -171,11 +172,14 @@ def room_attributes(view: HouseView, room: str) -> set[str]:
     i = view.room_index[room]
     x0, y0, x1, y1 = view.rects[i]
     w, h = x1 - x0, y1 - y0
+    area = w * h if view.is_rect(i) else view.areas[i]
     out = set()
-    if w * h < SMALL_AREA:
+    if area < SMALL_AREA:
         out.add("small")
-    if w * h > LARGE_AREA:
+    if area > LARGE_AREA:
         out.add("large")
+    if not view.is_rect(i):  # an L room is neither narrow nor long
+        return out
     if min(w, h) <= NARROW_SIDE and view.room_types[i] != "hallway":
         out.add("narrow")
     if max(w, h) / max(min(w, h), 1e-6) >= LONG_RATIO:
@@ -239,7 +243,10 @@ def room_roles(view: HouseView, room: str) -> set[str]:
 
 
 def _area(view: HouseView, room: str) -> float:
-    x0, y0, x1, y1 = view.rects[view.room_index[room]]
+    i = view.room_index[room]
+    if not view.is_rect(i):
+        return float(view.areas[i])
+    x0, y0, x1, y1 = view.rects[i]
     return float((x1 - x0) * (y1 - y0))
 
 

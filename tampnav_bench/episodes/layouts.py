@@ -7,7 +7,9 @@ are re-generated from their ids, which is fast and needs no scene build). Defini
 * ``corridor spine``: hallway rooms exist and at least half of the other rooms open onto one;
 * ``graph``: ``tree`` (doors = rooms - 1) or ``loops``, and ``spine`` / ``hub`` (a room with
   doors to four or more rooms) / ``none``;
-* ``open plan``: share of houses with at least one frameless opening (``extra["open_doors"]``).
+* ``open plan``: share of houses with at least one frameless opening (``extra["open_doors"]``);
+* ``L rooms``: rooms whose polygon has more than four vertices (house-gen-v2's L-shaped
+  rooms): their count, share of all rooms, and share of houses with at least one.
 """
 
 from __future__ import annotations
@@ -59,7 +61,11 @@ def layout_stats(specs: Sequence[HouseSpec]) -> dict[str, Any]:
     n = len(specs)
     foot, graphs, spine, open_plan = Counter(), Counter(), 0, 0
     rooms, widths, cats = [], [], set()
+    l_rooms, l_houses = 0, 0
     for s in specs:
+        n_l = sum(len(r.polygon) > 4 for r in s.rooms)
+        l_rooms += n_l
+        l_houses += n_l > 0
         foot[s.extra.get("layout", {}).get("footprint", "rectangle")] += 1
         g, sp = graph_shape(s)
         graphs[g] += 1
@@ -76,6 +82,9 @@ def layout_stats(specs: Sequence[HouseSpec]) -> dict[str, Any]:
         "corridor_spine_share": spine / n if n else float("nan"),
         "open_plan_share": open_plan / n if n else float("nan"),
         "rooms_mean": float(np.mean(rooms)) if rooms else float("nan"),
+        "l_rooms": l_rooms,
+        "l_room_share": l_rooms / sum(rooms) if sum(rooms) else float("nan"),
+        "l_room_house_share": l_houses / n if n else float("nan"),
         "door_width_m": {"min": float(w.min()), "median": float(np.median(w)),
                          "max": float(w.max()), "distinct": len(set(np.round(w, 2)))}
         if len(w) else {},
@@ -94,4 +103,6 @@ def format_layout(name: str, st: dict[str, Any]) -> str:
         f"  corridor spine {st['corridor_spine_share']:.0%}, open plan "
         f"{st['open_plan_share']:.0%}; door widths {dw.get('min', 0):.2f}-{dw.get('max', 0):.2f}"
         f" m ({dw.get('distinct', 0)} distinct)",
+        f"  L-shaped rooms {st.get('l_rooms', 0)} ({st.get('l_room_share', 0.0):.1%} of rooms,"
+        f" in {st.get('l_room_house_share', 0.0):.0%} of houses)",
     ])

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from tampnav_bench.scenes import meshes as mh
+from tampnav_bench.scenes import polygons as pg
 from tampnav_bench.scenes.spec import HouseSpec, ObjectInstance, Room, Wall
 from tampnav_bench.sim.agent import (
     GROUP_COLLISION,
@@ -61,6 +62,14 @@ def _point_in_polygon(p: np.ndarray, poly: tuple[tuple[float, float], ...]) -> b
     return inside
 
 
+def _room_boxes(room: Room) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(lo, hi) corners of the room's rectangles: its box, or the two parts of an L."""
+    if len(room.polygon) == 4:
+        xy = np.array(room.polygon)
+        return [(xy.min(axis=0), xy.max(axis=0))]
+    return [(np.array(b[:2]), np.array(b[2:])) for b in pg.pieces(room.polygon)]
+
+
 def _room_at(spec: HouseSpec, p: np.ndarray) -> Room | None:
     for r in spec.rooms:
         if _point_in_polygon(p, r.polygon):
@@ -97,15 +106,17 @@ class _Structure:
         return self.builders.setdefault((kind, material), mh.MeshBuilder())
 
     def add_room_slabs(self, room: Room) -> None:
-        xy = np.array(room.polygon)
-        lo, hi = xy.min(axis=0), xy.max(axis=0)
         h = self.spec.wall_height
-        for kind, z0, mat in (
-            ("floor", -SLAB, room.floor_material),
-            ("ceiling", h, room.ceiling_material),
-        ):
-            v = mh.box_corners(np.array([lo[0], lo[1], z0]), np.array([hi[0], hi[1], z0 + SLAB]))
-            self._builder(kind, mat).add(v, mh.BOX_FACES, mh.floor_uv(v, self.tiles[mat]))
+        # One slab per rectangle of the room (a rectangle: its box; an L: its two parts).
+        for piece in _room_boxes(room):
+            lo, hi = piece
+            for kind, z0, mat in (
+                ("floor", -SLAB, room.floor_material),
+                ("ceiling", h, room.ceiling_material),
+            ):
+                v = mh.box_corners(np.array([lo[0], lo[1], z0]),
+                                   np.array([hi[0], hi[1], z0 + SLAB]))
+                self._builder(kind, mat).add(v, mh.BOX_FACES, mh.floor_uv(v, self.tiles[mat]))
 
     def add_wall_side(
         self, room: Room, p0: np.ndarray, p1: np.ndarray, normal: np.ndarray, half_t: float,
@@ -254,13 +265,14 @@ def write_scene_mjcf(spec: HouseSpec, out_dir: Path) -> tuple[HouseSpec, dict[st
 
     # Collision: floors (support, never touched by the agent), walls, lintels.
     for room in spec.rooms:
-        xy = np.array(room.polygon)
-        lo, hi = xy.min(axis=0), xy.max(axis=0)
-        c, half = (lo + hi) / 2, (hi - lo) / 2
-        geom_xml.append(
-            f'<geom name="col_floor_{room.name}" type="box" size="{_vec((*half, 0.05))}" '
-            f'pos="{_vec((*c, -0.05))}" group="{GROUP_COLLISION}" contype="4" conaffinity="0"/>'
-        )
+        for j, (lo, hi) in enumerate(_room_boxes(room)):
+            c, half = (lo + hi) / 2, (hi - lo) / 2
+            tag = room.name if j == 0 else f"{room.name}_{j}"
+            geom_xml.append(
+                f'<geom name="col_floor_{tag}" type="box" size="{_vec((*half, 0.05))}" '
+                f'pos="{_vec((*c, -0.05))}" group="{GROUP_COLLISION}" contype="4" '
+                f'conaffinity="0"/>'
+            )
     for i, w in enumerate(spec.walls):
         p0, p1 = np.array(w.p0, dtype=float), np.array(w.p1, dtype=float)
         length = float(np.linalg.norm(p1 - p0))

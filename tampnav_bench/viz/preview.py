@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tampnav_bench.scenes import polygons as pg
+
 ROOM_COLOURS = {
     "bedroom": "#c7d7f0", "bathroom": "#bfe8e8", "kitchen": "#f5e0b8", "living_room": "#d9ecc4",
     "dining_room": "#f0d0c0", "office": "#e0d4f0", "hallway": "#e8e8e8", "laundry": "#d0e0d8",
@@ -91,9 +93,10 @@ def draw_topdown(ax, scene, navmap, *, labels: bool = True, objects: bool = True
             ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fc="#555", ec="none", zorder=2))
     if labels:
         for r in spec.rooms:
-            xy = np.array(r.polygon)
-            c = (xy.min(axis=0) + xy.max(axis=0)) / 2
-            ax.text(c[0], xy.max(axis=0)[1] - 0.35, r.name, fontsize=6.5, ha="center",
+            # Over the room's largest rectangle (its box, or the larger part of an L).
+            bx0, by0, bx1, by1 = max(pg.pieces(r.polygon),
+                                     key=lambda b: (b[2] - b[0]) * (b[3] - b[1]))
+            ax.text((bx0 + bx1) / 2, by1 - 0.35, r.name, fontsize=6.5, ha="center",
                     va="top", weight="bold", color="#222", zorder=7)
     (bx0, by0), (bx1, by1) = spec.bounds
     ax.set_xlim(bx0 - 0.5, bx1 + 0.5)

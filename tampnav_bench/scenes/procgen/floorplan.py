@@ -172,11 +172,26 @@ PRIVATE = frozenset({"bathroom", "closet", "laundry"})
 
 @dataclass
 class PlanRoom:
-    """A rectangle with a room type ("hallway" for corridors) and, once named, a name."""
+    """A rectangle with a room type ("hallway" for corridors) and, once named, a name.
+
+    ``wing`` (house-gen-v2 only) is a second rectangle sharing part of one side of ``rect``
+    so that their union is an L; v1 rooms never have one.
+    """
 
     rect: Rect
     type: str
     name: str = ""
+    wing: Rect | None = None
+
+    @property
+    def parts(self) -> tuple[Rect, ...]:
+        """The room's rectangles: ``(rect,)`` or ``(rect, wing)``."""
+        return (self.rect,) if self.wing is None else (self.rect, self.wing)
+
+    @property
+    def area_m2(self) -> float:
+        """Floor area in square metres (both parts)."""
+        return sum(r.area_m2 for r in self.parts)
 
 
 @dataclass(frozen=True)
@@ -400,6 +415,23 @@ def shared_side(a: Rect, b: Rect) -> tuple[str, int, int, int, bool] | None:
     return None
 
 
+def room_side(a: PlanRoom, b: PlanRoom) -> tuple[str, int, int, int, bool] | None:
+    """:func:`shared_side` of two rooms (of their rects; L rooms: of their parts).
+
+    For L rooms: the longest common wall of any two parts (first on ties), so a door
+    always lies on a real shared wall.
+    """
+    if a.wing is None and b.wing is None:
+        return shared_side(a.rect, b.rect)
+    best = None
+    for pa in a.parts:
+        for pb in b.parts:
+            side = shared_side(pa, pb)
+            if side is not None and (best is None or side[3] - side[2] > best[3] - best[2]):
+                best = side
+    return best
+
+
 def _door(
     rng: np.random.Generator, rooms: tuple[int, int], axis: str, line: int, lo: int, hi: int
 ) -> PlanDoor:
@@ -427,7 +459,7 @@ def connect(rooms: list[PlanRoom], rng: np.random.Generator, sc: SizeClass) -> l
     for i, a in enumerate(rooms):
         for j in range(i + 1, len(rooms)):
             b = rooms[j]
-            side = shared_side(a.rect, b.rect)
+            side = room_side(a, b)
             if side is None:
                 continue
             axis, line, lo, hi, a_first = side
@@ -471,8 +503,8 @@ def build_walls(plan: FloorPlan) -> list[WallPiece]:
     """
     owner = np.full((plan.width, plan.height), -1, dtype=int)
     for k, room in enumerate(plan.rooms):
-        r = room.rect
-        owner[r.x0 : r.x1, r.y0 : r.y1] = k
+        for r in room.parts:  # both parts of an L room: no wall between them
+            owner[r.x0 : r.x1, r.y0 : r.y1] = k
     pad = np.pad(owner, 1, constant_values=-1)
     pieces: list[WallPiece] = []
     for axis in ("x", "y"):

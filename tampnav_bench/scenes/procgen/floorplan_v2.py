@@ -11,7 +11,10 @@ v2 changes what it is given and post-processes the doors:
   small houses) there is no hallway and rooms open into each other;
 * **open plan**: living room, dining room and kitchen that touch are joined by a wide opening
   over almost their whole shared wall, with no lintel (listed in ``open_doors``);
-* **doorways** of varied width (0.8–1.2 m; wide openings up to the shared wall).
+* **doorways** of varied width (0.8–1.2 m; wide openings up to the shared wall);
+* **L-shaped rooms** (medium and large houses): with chance ``l_room_prob`` per living room,
+  bedroom or office, the room absorbs a smaller adjacent leaf whose side it shares with one
+  end aligned, so the union is an L (``PlanRoom.wing``; no wall between the two parts).
 
 Randomness comes only from the generator passed in.
 """
@@ -33,6 +36,11 @@ DOOR_WIDTHS_V2 = (0.8, 0.85, 0.9, 0.95, 1.0, 1.1, 1.2)
 OPEN_TYPES = frozenset({"living_room", "dining_room", "kitchen"})
 #: Wall kept at each end of an open-plan opening, metres.
 OPEN_MARGIN = 0.3
+#: Room types that may become L-shaped, and the leaf types they may absorb as the L's wing.
+L_HOSTS = ("living_room", "bedroom", "office")
+L_WINGS = frozenset({"closet", "office", "bedroom", "laundry", "entryway", "bathroom"})
+#: Smallest step (cells) between the two parts' ends, so an L is clearly not a rectangle.
+L_MIN_STEP = 3
 
 
 @dataclass(frozen=True)
@@ -49,6 +57,8 @@ class SizeClassV2:
     living_rooms: int = 1
     small_cut: float = 0.3
     objects_per_room: int = 14
+    #: Chance per living room / bedroom / office of becoming an L (see :func:`_l_rooms`).
+    l_room_prob: float = 0.0
 
     def v1(self, corridor: bool) -> fp.SizeClass:
         """The v1 size class the reused BSP, typing and door code read."""
@@ -63,10 +73,11 @@ SIZE_CLASSES_V2: dict[str, SizeClassV2] = {
     "small": SizeClassV2((18, 24), (14, 18), (4, 6), {"rectangle": 0.5, "L": 0.5}, 0.0, 0.6,
                          (0, 1), small_cut=0.15),
     "medium": SizeClassV2((28, 34), (22, 26), (7, 10),
-                          {"rectangle": 0.25, "L": 0.3, "T": 0.2, "U": 0.25}, 0.6, 0.5, (1, 2)),
+                          {"rectangle": 0.25, "L": 0.3, "T": 0.2, "U": 0.25}, 0.6, 0.5, (1, 2),
+                          l_room_prob=0.35),
     "large": SizeClassV2((44, 56), (34, 42), (15, 19),
                          {"rectangle": 0.15, "L": 0.25, "T": 0.2, "U": 0.2, "courtyard": 0.2},
-                         0.8, 0.5, (2, 4), living_rooms=2, small_cut=0.4),
+                         0.8, 0.5, (2, 4), living_rooms=2, small_cut=0.4, l_room_prob=0.3),
 }
 
 
@@ -179,17 +190,22 @@ def make_floorplan_v2(rng: np.random.Generator, sc: SizeClassV2, two_room: bool 
     names, weights = zip(*sorted(sc.footprints.items()))
     p = np.array(weights, dtype=float)
     shape = str(names[int(rng.choice(len(names), p=p / p.sum()))])
-    wings = _wings(shape, w, h, rng)
-    halls = _hallways(shape, wings, rng) if rng.random() < sc.corridor_prob else []
+    foot = _wings(shape, w, h, rng)
+    halls = _hallways(shape, foot, rng) if rng.random() < sc.corridor_prob else []
     v1 = sc.v1(bool(halls))
     if two_room:
         v1 = replace(fp.SIZE_CLASSES["tiny"])
-    blocks = [b for b in _blocks(wings, halls, w, h)]
+    blocks = [b for b in _blocks(foot, halls, w, h)]
     target = int(rng.integers(sc.rooms[0], sc.rooms[1] + 1))
     leaves = fp._bsp(blocks, max(target, len(blocks)), rng, v1)
     types = fp._tiny_types(leaves, rng) if two_room else fp.assign_types(leaves, rng, v1)
+    # L rooms draw from a child of the layout generator (``spawn`` leaves the parent's stream
+    # untouched), so houses without an L room keep exactly the doors they had before.
+    wings = _l_rooms(leaves, types, rng.spawn(1)[0], sc.l_room_prob) if sc.l_room_prob else {}
     rooms = [PlanRoom(r, "hallway") for r in halls]
-    rooms += [PlanRoom(r, t) for r, t in zip(leaves, types)]
+    absorbed = set(wings.values())
+    rooms += [PlanRoom(r, t, wing=leaves[wings[i]] if i in wings else None)
+              for i, (r, t) in enumerate(zip(leaves, types)) if i not in absorbed]
     rooms.sort(key=lambda r: (r.rect.y0, r.rect.x0))
     counts: Counter[str] = Counter()
     for room in rooms:
@@ -199,7 +215,46 @@ def make_floorplan_v2(rng: np.random.Generator, sc: SizeClassV2, two_room: bool 
     doors, open_idx = _vary_doors(rooms, doors, rng, sc.open_plan_prob)
     plan = FloorPlan(w, h, rooms, doors)
     return plan, {"footprint": shape, "corridor": bool(halls), "open_doors": open_idx,
-                  "wings": len(wings)}
+                  "wings": len(foot)}
+
+
+def forms_l(a: Rect, b: Rect) -> bool:
+    """Whether two rects share part of a side with exactly one end aligned (union is an L)."""
+    side = fp.shared_side(a, b)
+    if side is None:
+        return False
+    axis = side[0]
+    a0, a1, b0, b1 = (a.y0, a.y1, b.y0, b.y1) if axis == "y" else (a.x0, a.x1, b.x0, b.x1)
+    if (a0 == b0) == (a1 == b1):
+        return False
+    return max(abs(a0 - b0), abs(a1 - b1)) >= L_MIN_STEP
+
+
+def _l_rooms(leaves: list[Rect], types: list[str], rng: np.random.Generator,
+             prob: float) -> dict[int, int]:
+    """Pick L rooms: host leaf index → absorbed (wing) leaf index.
+
+    Each leaf typed in :data:`L_HOSTS` (in leaf order) draws against ``prob``; on success
+    it absorbs, drawn uniformly, one smaller neighbouring leaf of a :data:`L_WINGS` type
+    (never the last room of a core type, a hallway, another host or wing) for which
+    :func:`forms_l` holds. Contracting an adjacency edge keeps every room reachable.
+    """
+    counts = Counter(types)
+    out: dict[int, int] = {}
+    for i, t in enumerate(types):
+        if t not in L_HOSTS or i in out.values() or rng.random() >= prob:
+            continue
+        taken = set(out) | set(out.values()) | {i}
+        cands = [j for j, b in enumerate(leaves)
+                 if j not in taken and types[j] in L_WINGS
+                 and not (types[j] in fp.CORE_TYPES and counts[types[j]] <= 1)
+                 and b.area_m2 < leaves[i].area_m2 and forms_l(leaves[i], b)]
+        if not cands:
+            continue
+        j = cands[int(rng.integers(len(cands)))]
+        out[i] = j
+        counts[types[j]] -= 1
+    return out
 
 
 def _vary_doors(rooms: list[PlanRoom], doors: list[fp.PlanDoor], rng: np.random.Generator,
@@ -215,7 +270,7 @@ def _vary_doors(rooms: list[PlanRoom], doors: list[fp.PlanDoor], rng: np.random.
             for j in range(i + 1, len(rooms)):
                 b = rooms[j]
                 if {a.type, b.type} <= OPEN_TYPES and a.type != b.type:
-                    side = fp.shared_side(a.rect, b.rect)
+                    side = fp.room_side(a, b)
                     if side and (side[3] - side[2]) * GRID >= 2.0:
                         open_pairs.add(frozenset((i, j)))
     done: set[frozenset[int]] = set()
@@ -224,7 +279,7 @@ def _vary_doors(rooms: list[PlanRoom], doors: list[fp.PlanDoor], rng: np.random.
         if d.junction:
             out.append(d)
             continue
-        side = fp.shared_side(rooms[d.rooms[0]].rect, rooms[d.rooms[1]].rect)
+        side = fp.room_side(rooms[d.rooms[0]], rooms[d.rooms[1]])
         assert side is not None
         axis, line, lo, hi, _ = side
         if pair in open_pairs:
@@ -244,7 +299,7 @@ def _vary_doors(rooms: list[PlanRoom], doors: list[fp.PlanDoor], rng: np.random.
         out.append(replace(d, centre=centre, width=width))
     for pair in sorted(open_pairs - done, key=sorted):
         i, j = sorted(pair)
-        side = fp.shared_side(rooms[i].rect, rooms[j].rect)
+        side = fp.room_side(rooms[i], rooms[j])
         assert side is not None
         axis, line, lo, hi, a_first = side
         out.append(_opening((i, j) if a_first else (j, i), axis, line, lo, hi))

@@ -181,7 +181,7 @@ def _assign_materials(plan: fp.FloorPlan, rng: np.random.Generator) -> tuple[lis
         near = [
             j
             for j, other in enumerate(plan.rooms)
-            if j != k and fp.shared_side(room.rect, other.rect) is not None
+            if j != k and fp.room_side(room, other) is not None
         ]
         for out, options in zip((floors, walls), ROOM_MATERIALS[room.type]):
             taken = {out[j] for j in near} | set(hall_pick)

@@ -9,6 +9,9 @@ and, in ``HouseSpec.extra``:
 * ``open_doors``: ids of the open-plan openings (the MJCF builder leaves out their lintel);
 * ``objects``: per instance id (string) the builder's ``variant`` / ``frame``;
 * ``lights``: per room one or two ceiling point lights (no shadows), tinted per room type.
+
+L-shaped rooms (``PlanRoom.wing``) get their 6-vertex outline as polygon, are furnished in
+their bounding box with the missing corner (the notch) kept out, and get one light per part.
 """
 
 from __future__ import annotations
@@ -19,15 +22,22 @@ from typing import Any
 
 import numpy as np
 
+from tampnav_bench.scenes import polygons as pg
 from tampnav_bench.scenes.procgen import floorplan as fp
 from tampnav_bench.scenes.procgen import floorplan_v2 as fp2
 from tampnav_bench.scenes.procgen import furniture_v2 as f2
 from tampnav_bench.scenes.procgen.furniture import GROW_AREA, Companion, Slot
 from tampnav_bench.scenes.procgen.generator import (
     CEILING,
+    CLEARANCE,
+    DOOR_CLEAR_DEPTH,
+    DOOR_CLEAR_SIDE,
+    RASTER,
     SIZES,
+    WALL_GAP,
     WALL_HEIGHT,
     _assign_materials,
+    _FreeSpace,
     _instance,
     _overlap,
     _Placed,
@@ -182,10 +192,65 @@ class _RoomPlacerV2(_RoomPlacer):
     def __init__(self, plan: fp.FloorPlan, k: int, rng: np.random.Generator, cap: int,
                  outside: np.ndarray) -> None:
         super().__init__(plan, k, rng, cap)
-        self.rect = plan.rooms[k].rect
+        room = plan.rooms[k]
+        self.rect = room.rect
         self.outside = outside
+        #: Boxes (x0, x1, y0, y1) no footprint may overlap: the notch of an L room plus walls.
+        self.notch: list[tuple[float, float, float, float]] = []
+        self.centre_box = self.interior
+        if room.wing is not None:
+            self._l_room(plan, k, room)
         self._info: dict[str, str] = {}
         self.infos: list[dict[str, str]] = []
+
+    def _l_room(self, plan: fp.FloorPlan, k: int, room: fp.PlanRoom) -> None:
+        """Interior = bounding box of the L, the notch blocked; doors seeded on their line."""
+        a, b = room.rect, room.wing
+        assert b is not None
+        self.rect = fp.Rect(min(a.x0, b.x0), min(a.y0, b.y0), max(a.x1, b.x1), max(a.y1, b.y1))
+        self.area = room.area_m2
+        t = fp.WALL_THICKNESS / 2
+        x0, y0, x1, y1 = self.rect.metres()
+        self.interior = (x0 + t, x1 - t, y0 + t, y1 - t)
+        poly = pg.union_polygon(a.metres(), b.metres())
+        self.notch = [(n[0] - t, n[2] + t, n[1] - t, n[3] + t) for n in pg.notches(poly)]
+        m0, n0, m1, n1 = a.metres()
+        self.centre_box = (m0 + t, m1 - t, n0 + t, n1 - t)
+        self.keep, seeds = [], []
+        for d in plan.doors:
+            if k not in d.rooms:
+                continue
+            lower = d.rooms[0] == k
+            half = d.width / 2
+            lo, hi = d.centre - half - DOOR_CLEAR_SIDE, d.centre + half + DOOR_CLEAR_SIDE
+            n_0, n_1 = ((d.line - DOOR_CLEAR_DEPTH, d.line) if lower
+                        else (d.line, d.line + DOOR_CLEAR_DEPTH))
+            s0, s1 = d.centre - half + RASTER, d.centre + half - RASTER
+            e0, e1 = (d.line - t - 0.25, d.line - t) if lower else (d.line + t, d.line + t + 0.25)
+            if d.axis == "x":
+                self.keep.append((lo, hi, n_0, n_1))
+                seeds.append((s0, s1, e0, e1))
+            else:
+                self.keep.append((n_0, n_1, lo, hi))
+                seeds.append((e0, e1, s0, s1))
+        self.free = _FreeSpace(self.interior, seeds)
+        for n in self.notch:
+            blocked = self.free.mask(n, CLEARANCE)
+            self.free.base |= blocked
+        self.free.room_free = int((~self.free.base).sum())
+
+    def _in_notch(self, f: tuple[float, float, float, float]) -> bool:
+        return any(_overlap(f, n, WALL_GAP - 1e-6) for n in self.notch)
+
+    def _sample_pose(self, local: Any, mode: str) -> tuple[float, float, int] | None:
+        if mode == "center" and self.notch:
+            # The middle of an L room: the middle of its main part.
+            full, self.interior = self.interior, self.centre_box
+            try:
+                return super()._sample_pose(local, mode)
+            finally:
+                self.interior = full
+        return super()._sample_pose(local, mode)
 
     def furnish(self) -> list[_Placed]:
         for slot in PROGRAMS_V2[self.type]:
@@ -217,6 +282,8 @@ class _RoomPlacerV2(_RoomPlacer):
         return colour, tuple(parts), (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))
 
     def _try_add(self, cand: _Placed) -> bool:
+        if self.notch and self._in_notch(cand.footprint):
+            return False
         ok = super()._try_add(cand)
         if ok:
             self.infos.append(dict(self._info))
@@ -239,6 +306,8 @@ class _RoomPlacerV2(_RoomPlacer):
             if f2.WALL_MOUNTED[category] == "exterior" and not self._exterior(k, f):
                 continue
             if any(_overlap(f, z) for z in self.keep):
+                continue
+            if self.notch and self._in_notch(f):
                 continue
             if any(_overlap(f, o.footprint, 0.05) and _top(o.parts) > z0 - 0.05
                    for o in self.placed):
@@ -279,7 +348,7 @@ def generate_house_v2(seed: int, size: str) -> HouseSpec:
     plan, layout = fp2.make_floorplan_v2(_rng(seed, idx, "layout-v2"), sc, size == "tiny")
     floors, walls_m = _assign_materials(plan, _rng(seed, idx, "materials"))
     rooms = tuple(
-        Room(name=r.name, type=r.type, polygon=_polygon(r.rect), floor_material=floors[k],
+        Room(name=r.name, type=r.type, polygon=_polygon_v2(r), floor_material=floors[k],
              wall_material=walls_m[k], ceiling_material=CEILING)
         for k, r in enumerate(plan.rooms)
     )
@@ -297,7 +366,8 @@ def generate_house_v2(seed: int, size: str) -> HouseSpec:
     )
     outside = np.ones((plan.width, plan.height), dtype=bool)
     for room in plan.rooms:
-        outside[room.rect.x0 : room.rect.x1, room.rect.y0 : room.rect.y1] = False
+        for part in room.parts:
+            outside[part.x0 : part.x1, part.y0 : part.y1] = False
     objects, infos = [], {}
     for k, room in enumerate(plan.rooms):
         placer = _RoomPlacerV2(plan, k, _rng(seed, idx, "furniture-v2", k), sc.objects_per_room,
@@ -324,10 +394,28 @@ def generate_house_v2(seed: int, size: str) -> HouseSpec:
     )
 
 
+def _polygon_v2(room: fp.PlanRoom) -> tuple[tuple[float, float], ...]:
+    """The room outline: v1's rectangle, or the 6-vertex CCW L of an L room."""
+    if room.wing is None:
+        return _polygon(room.rect)
+    poly = pg.union_polygon(room.rect.metres(), room.wing.metres())
+    return tuple((_r(x), _r(y)) for x, y in poly)
+
+
 def _lights(plan: fp.FloorPlan) -> list[dict[str, Any]]:
-    """One ceiling point light per room (two along long rooms), tinted by room type."""
+    """One ceiling point light per room, tinted by room type.
+
+    Two along long rooms, one per part of an L room.
+    """
     out = []
     for room in plan.rooms:
+        if room.wing is not None:
+            for part in room.parts:
+                x0, y0, x1, y1 = part.metres()
+                out.append({"room": room.name, "pos": [_r((x0 + x1) / 2), _r((y0 + y1) / 2),
+                                                       LIGHT_Z],
+                            "rgb": list(LIGHT_TINT.get(room.type, (1.0, 1.0, 1.0)))})
+            continue
         x0, y0, x1, y1 = room.rect.metres()
         long_x = (x1 - x0) >= (y1 - y0)
         n = 2 if max(x1 - x0, y1 - y0) >= 7.0 else 1
