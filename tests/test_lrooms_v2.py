@@ -13,8 +13,9 @@ from tampnav_bench.scenes.procgen import floorplan_v2 as fp2
 from tampnav_bench.scenes.procgen import generate_house, generate_house_v2
 from tampnav_bench.scenes.spec import HouseSpec
 
-#: v2 houses with L rooms (medium s1000: two interlocking L rooms; large s2: three).
-L_HOUSES = ((1000, "medium"), (2, "large"), (2003, "medium"))
+#: v2 houses with L rooms (medium s1000: two interlocking L rooms; large s2: three; large
+#: s4072: an office whose doors lie on its notch walls).
+L_HOUSES = ((1000, "medium"), (2, "large"), (2003, "medium"), (4072, "large"))
 
 
 def _l_rooms(spec: HouseSpec):
@@ -144,7 +145,7 @@ def test_layout_stats_count_l_rooms():
     n = sum(len(_l_rooms(s)) for s in specs)
     assert st["l_rooms"] == n > 0
     assert st["l_room_share"] == pytest.approx(n / sum(len(s.rooms) for s in specs))
-    assert st["l_room_house_share"] == pytest.approx(3 / 4)
+    assert st["l_room_house_share"] == pytest.approx(len(L_HOUSES) / len(specs))
     assert "L-shaped rooms" in format_layout("x", st)
 
 

@@ -234,9 +234,10 @@ class _RoomPlacerV2(_RoomPlacer):
                 self.keep.append((n_0, n_1, lo, hi))
                 seeds.append((e0, e1, s0, s1))
         self.free = _FreeSpace(self.interior, seeds)
-        for n in self.notch:
-            blocked = self.free.mask(n, CLEARANCE)
-            self.free.base |= blocked
+        for n in self.notch:  # the notch and the clearance band along its walls...
+            self.free.base |= self.free.mask(n, CLEARANCE)
+        if seeds:  # ...except the door strips, as along the room's other walls
+            self.free.base &= ~np.any(self.free.seeds, axis=0)
         self.free.room_free = int((~self.free.base).sum())
 
     def _in_notch(self, f: tuple[float, float, float, float]) -> bool:
