@@ -177,3 +177,12 @@ def test_common_ids(tmp_path):
     assert common_ids(load_runs([a, b])) == ["2", "3"]
     assert json.loads((a / "config.json").read_text())["benchmark"]["style"] == "r2r"
     assert np.isfinite(load_run(a).metric("ne")).all()
+
+
+def test_main_table_uses_the_labels_the_user_gave(tmp_path):
+    a = write_run(tmp_path / "a", [make_record("1")], RunConfig(policy="oracle"))
+    b = write_run(tmp_path / "b", [make_record("1")], RunConfig(policy="random"))
+    md = main_table_markdown(load_runs([a, b], labels=["v2 oracle", "v2 random"]))
+    assert "| v2 oracle |" in md and "| v2 random |" in md
+    md = main_table_markdown(load_runs([a, b]))
+    assert "| oracle |" in md and "v2 oracle" not in md

@@ -92,3 +92,23 @@ def test_committed_house_regenerates_and_verifies():
         assert np.allclose(locs, raw["locations"], atol=1e-6)
         assert verify_mentions_v2(view, locs, raw["yaw"], e.instruction.instruction_text,
                                   e.info["mentions"], "r2r") == []
+
+
+def test_committed_val_unseen_meets_the_language_targets():
+    """The issue's targets on r2r-proc-v2 val_unseen: vocabulary ≥ 1,000 words, distinct
+    3-grams ≥ 0.30 of all, the ten commonest 3-word openings ≤ 0.35 of instructions."""
+    from tampnav_bench.episodes.language import language_stats
+
+    texts = [e.instruction.instruction_text for e in get_benchmark("r2r-proc-v2").episodes(
+        "val_unseen")]
+    st = language_stats(texts)
+    assert st["vocabulary"] >= 1000
+    assert st["distinct_3"] >= 0.30
+    assert st["top10_opening_share"] <= 0.35
+
+
+@pytest.mark.parametrize("bid", V2)
+def test_manifest_records_the_revisions(bid):
+    rev = get_benchmark(bid).manifest["generator_revisions"]
+    assert rev["house"] == 2 and rev["instruction"] == 2 and "revision 2" in rev["history"]
+    assert "generator_revisions" not in get_benchmark(bid.replace("v2", "v1")).manifest

@@ -7,7 +7,7 @@ from tampnav_bench.envs.actions import AtomicAction, PointAction, StopAction
 from tampnav_bench.envs.tampnav_env import TampNavEnv
 from tampnav_bench.envs.task import OdometryFrame
 from tampnav_bench.errors import EpisodeError
-from tampnav_bench.harness.episode import odom_transform, policy_observation
+from tampnav_bench.harness.episode import policy_observation
 from tampnav_bench.policies.base import EpisodeInfo
 
 FLOOR = PointAction("front", 140.0, 250.0)
@@ -85,7 +85,8 @@ def test_privileged_channel_and_odometry_in_one_frame(env):
     obs, info = env.reset(seed=7, options={"privileged": True})
     task = env.task
     frame = OdometryFrame(task.start, task.start_yaw)
-    np.testing.assert_array_equal(odom_transform(task.start, task.start_yaw), frame.matrix)
+    assert frame.matrix.shape == (4, 4)
+    np.testing.assert_allclose(frame.matrix @ [*task.start, 0.0, 1.0], [0, 0, 0, 1], atol=1e-12)
     p = info["privileged"]
     assert p["path"].shape[1] == 3 and len(p["path"]) >= 2
     np.testing.assert_allclose(p["path"][0, :2], obs["odometry"][:2], atol=0.2)

@@ -132,3 +132,50 @@ def test_object_names_and_attributes(samples):
         assert not {"tall", "short"} <= attrs
     for room in view.room_names:
         assert room_roles(view, room) <= set(lx.ROOM_ROLE_NAMES)
+
+
+def test_turn_sizes_are_checked(samples):
+    """A turn stated in degrees must be within DEGREE_TOLERANCE of the path's turn."""
+    from tampnav_bench.episodes.instructions_v2 import DEGREE_TOLERANCE
+
+    rows = [(v, r) for rows in samples.values() for v, r in rows]
+    said = [(v, r, t) for v, r in rows for t in r["mentions"]["turns"] if "degrees" in t]
+    start = [(v, r) for v, r in rows if "start_turn" in r["mentions"]]
+    assert said or start, "no turn stated in degrees in the samples"
+    for view, raw, t in said[:3]:
+        style = "rxr" if len(raw["text"].split()) > 60 else "r2r"
+        m = raw["mentions"]
+        wrong = 45 if t["degrees"] != 45 else 180
+        assert abs(wrong - t["degrees"]) > DEGREE_TOLERANCE
+        turns = [dict(x, degrees=wrong) if x is t else x for x in m["turns"]]
+        for st in ("r2r", "rxr"):
+            probs = verify_mentions_v2(view, raw["locations"], raw["yaw"], raw["text"],
+                                       dict(m, turns=turns), st)
+            assert any("degrees" in p for p in probs), (style, probs)
+    for view, raw in start[:3]:
+        m = raw["mentions"]
+        st = m["start_turn"]
+        flip = {"degrees": 45 if st["degrees"] == 180 else 180, "dir": st["dir"]}
+        probs = verify_mentions_v2(view, raw["locations"], raw["yaw"], raw["text"],
+                                   dict(m, start_turn=flip), "r2r")
+        assert any("start turn" in p for p in probs), probs
+
+
+def test_grammar_draws_leave_the_paths_alone(monkeypatch):
+    """Texts draw from their own stream: a grammar that draws more numbers changes no path."""
+    from tampnav_bench.episodes import generate
+
+    job = HouseJob("test-r2r-v2", "r2r", "val_unseen", HOUSES[0][1], HOUSES[0][0], 8, False,
+                   INSTRUCTION_GENERATOR_V2)
+    before = house_episodes(job)
+    real = generate.render_v2
+
+    def greedy(facts, view, locs, yaw, style, rng):
+        rng.random(17)
+        return real(facts, view, locs, yaw, style, rng)
+
+    monkeypatch.setattr(generate, "render_v2", greedy)
+    after = house_episodes(job)
+    assert [r["path"].tolist() for r in before] == [r["path"].tolist() for r in after]
+    assert [r["yaw"] for r in before] == [r["yaw"] for r in after]
+    assert [r["text"] for r in before] != [r["text"] for r in after]

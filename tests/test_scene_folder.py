@@ -93,3 +93,19 @@ def test_every_generated_category_has_a_semantic_class():
 
     for category in RECIPES:
         assert class_id(category) > 3  # after background and the structure classes
+
+
+def test_cached_scene_of_another_generator_revision_is_rebuilt(tmp_path, monkeypatch):
+    """house-gen-v2 scenes record their generator revision; a cached one of an older revision
+    (e.g. built before L-shaped rooms) is rebuilt, not reused. v1 scenes record none."""
+    monkeypatch.setenv("TAMPNAV_CACHE", str(tmp_path))
+    sid = "house-gen-v2-tiny-s0007"
+    scene = get_scene(sid)
+    manifest = json.loads((scene.path / "scene.json").read_text())
+    assert manifest["generator_revision"] == 2
+    manifest["generator_revision"] = 1
+    (scene.path / "scene.json").write_text(json.dumps(manifest))
+    rebuilt = get_scene(sid)
+    assert json.loads((rebuilt.path / "scene.json").read_text())["generator_revision"] == 2
+    v1 = build_scene(generate_house(11, "tiny"), tmp_path / "v1")
+    assert "generator_revision" not in json.loads((v1 / "scene.json").read_text())

@@ -9,7 +9,7 @@ from tampnav_bench.agents.tampnav.perception import colour_shares
 from tampnav_bench.agents.tampnav.policy import TampNavPolicy
 from tampnav_bench.envs.actions import PointAction, StopAction
 from tampnav_bench.envs.tampnav_env import NavTask, TampNavEnv
-from tampnav_bench.harness.episode import odom_transform
+from tampnav_bench.envs.task import OdometryFrame
 from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation
 from tampnav_bench.policies.registry import policy_class
 from tampnav_bench.scenes.procgen.furniture import PALETTE
@@ -33,7 +33,7 @@ def run(env, seed=0, max_steps=20, task=TASK, **kw):
     policy = TampNavPolicy(**kw)
     obs, info = env.reset(seed=seed, options={"task": task})
     policy.reset(EpisodeInfo(task.episode_id, TINY, task.instruction), seed)
-    to_odom = odom_transform(task.start, task.start_yaw)
+    to_odom = OdometryFrame(task.start, task.start_yaw).matrix
     outs, infos, last = [], [], None
     for step in range(max_steps):
         cam = np.einsum("ij,vjk->vik", to_odom, info["cam_to_world"])

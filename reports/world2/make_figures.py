@@ -53,7 +53,9 @@ def houses_sheet() -> None:
         ax = axes[row, 0]
         draw_topdown(ax, scene, sim.navmap, labels=False, objects=True)
         ax.plot(pose[0], pose[1], "o", color="red", ms=5)
-        ax.set_title(f"{sid}\n{label}", fontsize=9)
+        n_l = sum(len(r.polygon) > 4 for r in scene.spec.rooms)
+        extra = f", {n_l} L-shaped room{'s' if n_l != 1 else ''}" if n_l else ""
+        ax.set_title(f"{sid}\n{label}{extra}", fontsize=9)
         for i in range(4):
             axes[row, 1 + i].imshow(obs.rgb[i])
             axes[row, 1 + i].set_title(sim.rig.view_names[i], fontsize=9)

@@ -43,6 +43,8 @@ class Run:
     records: list[dict[str, Any]]
     summary: dict[str, Any] | None = None
     label: str = ""
+    #: Whether ``label`` was given by the user (``--label``): tables then use it as it is.
+    named: bool = False
     _by_id: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -186,6 +188,7 @@ def load_runs(paths: Sequence[str | Path], labels: Sequence[str] | None = None) 
         raise RunLoadError(f"{len(names)} labels for {len(runs)} runs")
     for r, n in zip(runs, names):
         r.label = n
+        r.named = bool(labels)
     return runs
 
 

@@ -42,7 +42,12 @@ def _cell(agg: dict[str, Any], key: str, scale: float, decimals: int) -> str:
 
 
 def method_labels(runs: Sequence[Run]) -> list[str]:
-    """Run labels with benchmark and split left out (they become the table's column groups)."""
+    """Run labels with benchmark and split left out (they become the table's column groups).
+
+    Labels the user gave (``--label``) are kept as they are.
+    """
+    if runs and all(r.named for r in runs):
+        return [r.label for r in runs]
     exclude = ("benchmark", "split")
     if len(runs) == 1 or not differing_fields(runs, exclude):
         return [str(result_fields(r).get("policy", r.label)) for r in runs]

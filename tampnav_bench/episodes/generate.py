@@ -656,6 +656,31 @@ def _count(items: Iterable[str]) -> dict[str, int]:
     return out
 
 
+def _revisions(plan: BenchmarkPlan) -> dict[str, Any]:
+    """Pre-release revisions of the plan's generators (empty for v1: nothing is written)."""
+    from tampnav_bench.episodes.instructions_v2 import INSTRUCTION_REVISIONS
+    from tampnav_bench.scenes.procgen import GENERATOR_REVISIONS
+
+    out: dict[str, Any] = {}
+    if plan.house_generator in GENERATOR_REVISIONS:
+        out["house"] = GENERATOR_REVISIONS[plan.house_generator]
+    if plan.instructions in INSTRUCTION_REVISIONS:
+        out["instruction"] = INSTRUCTION_REVISIONS[plan.instructions]
+    if out:
+        out["history"] = REVISION_HISTORY
+    return out
+
+
+#: Why the v2 benchmarks were regenerated before release (the files of a released id never
+#: change; r2r-proc-v2 and rxr-proc-v2 were not released when this was made).
+REVISION_HISTORY = (
+    "revision 1 (commit 4f3f016): first house-gen-v2 / instr-gen-v2 files. "
+    "revision 2 (2026-12-15): house-gen-v2 gains L-shaped rooms and uses three room-light "
+    "slots; instr-gen-v2 gains a larger lexicon, turn sizes in degrees, closing sentences, a "
+    "shorter R2R word budget, and draws each text from its own stream seeded by the path."
+)
+
+
 def build_benchmark(
     plan: BenchmarkPlan | str,
     out_root: Path | None = None,
@@ -698,6 +723,9 @@ def build_benchmark(
                        "test 3000+i; size class SIZE_CYCLE[i % 10] (5 large, 4 medium, 1 small)",
         "language": "en-US",
     })
+    revisions = _revisions(plan)
+    if revisions:
+        manifest["generator_revisions"] = revisions
     manifest.setdefault("splits", {})
     k = 0
     for sp, js in all_jobs:

@@ -50,6 +50,8 @@ from tampnav_bench.episodes.instructions import (
 )
 
 INSTRUCTION_GENERATOR_V2 = "instr-gen-v2"
+#: Pre-release revisions of the grammar (2: larger lexicon, degrees, closings, own stream).
+INSTRUCTION_REVISIONS: dict[str, int] = {INSTRUCTION_GENERATOR_V2: 2}
 STYLES = ("r2r", "rxr")
 
 #: Doors at least this wide (metres) are "wide openings" / "archways".
@@ -549,8 +551,11 @@ class _Writer:
         return turn
 
     def _degrees(self, t: Turn) -> str | None:
-        """"turn ninety degrees to the left", "do a one-eighty": the turn's size, when a
-        stated size is within :data:`DEGREE_TOLERANCE` of it (recorded on the turn)."""
+        """The turn by its size ("turn ninety degrees to the left", "do a one-eighty").
+
+        Only when a stated size is within :data:`DEGREE_TOLERANCE` of the turn; recorded on
+        the turn's mention as ``degrees``.
+        """
         size = abs(math.degrees(t.angle))
         claim = min(DEGREE_CLAIMS, key=lambda c: abs(c - size))
         if abs(claim - size) > DEGREE_TOLERANCE or (claim == 180) != (t.direction == "around"):
@@ -794,8 +799,10 @@ def _start_clauses(w: _Writer) -> list[Clause]:
 
 
 def _start_degrees(w: _Writer, angle: float) -> str | None:
-    """The start turn by its size ("turn ninety degrees to the left"), recorded as
-    ``start_turn``; None when no stated size is within DEGREE_TOLERANCE of it."""
+    """The start turn by its size ("turn ninety degrees to the left"), or None.
+
+    None when no stated size is within DEGREE_TOLERANCE of it; recorded as ``start_turn``.
+    """
     size = abs(math.degrees(angle))
     claim = min(DEGREE_CLAIMS, key=lambda c: abs(c - size))
     if abs(claim - size) > DEGREE_TOLERANCE:

@@ -523,7 +523,8 @@ ENTER = _more(ENTER, "go inside", "step inside", "walk inside", "head inside", "
               "amble into", "march into", "step right into", "go on into")
 EXIT = _more(EXIT, "emerge from", "exit out of", "proceed out of", "continue out of",
              "slip out of", "duck out of", "walk away from", "vacate", "make an exit from",
-             "stroll out of", "wander out of", "stride out of", "pass out of", "march out of", "get yourself out of")
+             "stroll out of", "wander out of", "stride out of", "pass out of",
+             "march out of", "get yourself out of")
 CROSS = _more(CROSS, "walk straight across", "pass straight through", "proceed through",
               "proceed across", "travel through", "travel across", "wander through",
               "amble through", "stride through", "stride across", "make your way across",

@@ -92,11 +92,6 @@ def call_with_timeout(fn, arg, timeout: float):
     return box["out"]
 
 
-def odom_transform(start_xy: tuple[float, float], start_yaw: float) -> np.ndarray:
-    """4×4 world → odometry frame (the env's :class:`~tampnav_bench.envs.task.OdometryFrame`)."""
-    return OdometryFrame((float(start_xy[0]), float(start_xy[1])), float(start_yaw)).matrix
-
-
 def policy_observation(step: int, obs: dict[str, Any], info: dict[str, Any],
                        last_outcome: dict[str, Any] | None,
                        requires: frozenset[str] | set[str]) -> PolicyObservation:

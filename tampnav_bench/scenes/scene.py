@@ -113,6 +113,7 @@ def build_scene(
             "seed": spec.seed,
             "size": spec.size,
             "builder": BUILDER_VERSION,
+            **_revision(spec.generator),
             "mujoco": mujoco.__version__,
             "files": {p.relative_to(tmp).as_posix(): _sha256(p) for p in files},
         }
@@ -182,12 +183,23 @@ def scene_path(scene_id: str) -> Path | None:
     return None
 
 
+def _revision(generator: str) -> dict[str, int]:
+    """``{"generator_revision": r}`` for a generator with revisions, else nothing."""
+    from tampnav_bench.scenes.procgen import GENERATOR_REVISIONS
+
+    r = GENERATOR_REVISIONS.get(generator)
+    return {} if r is None else {"generator_revision": r}
+
+
 def _stale_cache_entry(scene: Scene) -> bool:
-    """A cached (not committed) scene written by an older MJCF builder is rebuilt."""
+    """Whether a cached (not committed) scene is of another MJCF builder or generator revision."""
     from tampnav_bench.scenes.mjcf import BUILDER_VERSION
 
     in_cache = scene.path.resolve().is_relative_to((cache_dir() / "scenes").resolve())
-    return in_cache and scene.manifest.get("builder") != BUILDER_VERSION
+    m = scene.manifest
+    return in_cache and (m.get("builder") != BUILDER_VERSION
+                         or m.get("generator_revision") != _revision(
+                             str(m.get("generator", ""))).get("generator_revision"))
 
 
 def get_scene(name: str | Path, *, build: bool = True) -> Scene:

@@ -15,8 +15,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-#: Light slots in the model (sun + fill + headlight leave room for five under eight).
-SLOTS = 5
+#: Light slots in the model. OpenGL allows eight with sun, fill and headlight, but each light
+#: costs llvmpipe per-vertex work: on the large v2 house (seed 3) the 4-view observation took
+#: 20.2-21.6 ms with five slots and 17.7 ms with three (house-gen-v2 revision 2 uses three: the
+#: agent's room and its nearest neighbours stay lit).
+SLOTS = 3
 #: Diffuse strength of a room light (scaled by its tint).
 STRENGTH = 0.75
 

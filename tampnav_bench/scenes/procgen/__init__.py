@@ -18,7 +18,13 @@ HOUSE_GENERATORS: dict[str, Callable[[int, str], HouseSpec]] = {
     GENERATOR_VERSION_V2: generate_house_v2,
 }
 
+#: Revisions of a generator made before its benchmarks were released (house-gen-v2 r2:
+#: L-shaped rooms, three room-light slots). Recorded in each built scene's ``scene.json``; a
+#: cached scene of another revision is rebuilt. Generators not listed have no revisions.
+GENERATOR_REVISIONS: dict[str, int] = {GENERATOR_VERSION_V2: 2}
+
 __all__ = [
-    "GENERATOR_VERSION", "GENERATOR_VERSION_V2", "HOUSE_GENERATORS", "SIZES", "generate_house",
+    "GENERATOR_REVISIONS", "GENERATOR_VERSION", "GENERATOR_VERSION_V2", "HOUSE_GENERATORS",
+    "SIZES", "generate_house",
     "generate_house_v2", "render_texture",
 ]
