@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import zlib
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -350,10 +351,14 @@ class _RoomPlacer:
         self.free = _FreeSpace(self.interior, seeds)
         self.placed: list[_Placed] = []
 
+    #: The room programs and object recipes this placer furnishes from (v2 swaps both).
+    programs: dict[str, Any] = PROGRAMS
+    recipes: dict[str, Any] = RECIPES
+
     def furnish(self) -> list[_Placed]:
         """Run the room program; returns the placed objects in placement order."""
-        for slot in PROGRAMS[self.type]:
-            if self.rng.random() >= slot.prob:
+        for slot in self.programs[self.type]:
+            if self.rng.random() >= slot.prob or self._placed_otherwise(slot):
                 continue
             hi = slot.count[1] + (int(self.area // GROW_AREA) - 1 if slot.grow else 0)
             for _ in range(int(self.rng.integers(slot.count[0], max(hi, slot.count[0]) + 1))):
@@ -365,8 +370,12 @@ class _RoomPlacer:
                         self._companion(parent, comp)
         return self.placed
 
+    def _placed_otherwise(self, slot: Any) -> bool:
+        """Hook for slots placed by another rule (v2 wall mounts); v1 has none."""
+        return False
+
     def _colour(self, category: str) -> str:
-        options = RECIPES[category].colours
+        options = self.recipes[category].colours
         used = {o.colour for o in self.placed if o.category == category}
         free = [c for c in options if c not in used] or list(options)
         return str(self.rng.choice(free))

@@ -26,7 +26,7 @@ from tampnav_bench.scenes import polygons as pg
 from tampnav_bench.scenes.procgen import floorplan as fp
 from tampnav_bench.scenes.procgen import floorplan_v2 as fp2
 from tampnav_bench.scenes.procgen import furniture_v2 as f2
-from tampnav_bench.scenes.procgen.furniture import GROW_AREA, Companion, Slot
+from tampnav_bench.scenes.procgen.furniture import Companion, Slot
 from tampnav_bench.scenes.procgen.generator import (
     CEILING,
     CLEARANCE,
@@ -253,28 +253,15 @@ class _RoomPlacerV2(_RoomPlacer):
                 self.interior = full
         return super()._sample_pose(local, mode)
 
-    def furnish(self) -> list[_Placed]:
-        for slot in PROGRAMS_V2[self.type]:
-            if self.rng.random() >= slot.prob:
-                continue
-            if slot.place == "mount":
-                self._mount(slot.category)
-                continue
-            hi = slot.count[1] + (int(self.area // GROW_AREA) - 1 if slot.grow else 0)
-            for _ in range(int(self.rng.integers(slot.count[0], max(hi, slot.count[0]) + 1))):
-                parent = self._place(slot.category, slot.place)
-                if parent is None:
-                    break
-                for comp in slot.companions:
-                    if self.rng.random() < comp.prob:
-                        self._companion(parent, comp)
-        return self.placed
+    programs = PROGRAMS_V2
+    recipes = f2.RECIPES_V2
 
-    def _colour(self, category: str) -> str:
-        options = f2.RECIPES_V2[category].colours
-        used = {o.colour for o in self.placed if o.category == category}
-        free = [c for c in options if c not in used] or list(options)
-        return str(self.rng.choice(free))
+    def _placed_otherwise(self, slot: Any) -> bool:
+        """Wall-mounted slots (windows, paintings, mirrors, clocks) go on a wall."""
+        if slot.place != "mount":
+            return False
+        self._mount(slot.category)
+        return True
 
     def _build(self, category: str, scale: float = 1.0) -> tuple[str, tuple[Part, ...], Any]:
         colour = self._colour(category)
