@@ -239,6 +239,8 @@ BAD_ARGS = [
     (["--policy", "tampnav", "--backend", "bogus"], "bogus"),
     (["--policy", "tampnav", "--memory", "bogus"], "bogus"),
     (["--address", "auto"], "--address 'auto' only applies to --executor ray"),
+    (["--episode-timeout", "0"], "--episode-timeout 0.0: must be a finite number of seconds"),
+    (["--episode-timeout", "nan"], "--episode-timeout nan: must be a finite number"),
 ]
 
 
@@ -309,3 +311,37 @@ def test_the_harness_closes_policies(bench, tmp_path):
         run(_cfg(bench, policy="_policies:Closes", policy_kwargs={"log": str(log)}, limit=2,
                  policy_isolation=iso), tmp_path / iso, progress=False)
     assert log.read_text().split() == ["closed", "closed"]  # once per worker, each mode
+
+
+# ---------------------------------------------------------------- a hung worker
+
+def test_a_hung_worker_is_stopped_by_the_episode_watchdog(bench, tmp_path):
+    """A policy in the worker's own thread that holds the GIL in C (a catastrophic regex)
+    freezes the whole worker: the step timeout cannot fire. The watchdog stops that worker,
+    the episode fails as episode_timeout with where it was stuck, and the others run."""
+    cfg = _cfg(bench, policy="_policies:GilHang", policy_kwargs={"targets": ["2"]},
+               policy_isolation="thread", step_timeout=1.0, episode_timeout=4.0, workers=2)
+    summary = run(cfg, tmp_path / "r", progress=False)
+    recs = _by_id(tmp_path / "r")
+    assert sorted(recs) == [str(i) for i in range(6)]
+    bad = recs["2"]
+    assert bad["end_reason"] == "episode_timeout" and bad["attempts"] == 1
+    assert "episode took longer than 4 s" in bad["error"]
+    assert "_policies.py" in bad["error"] and " in act" in bad["error"], bad["error"]
+    assert all(recs[k]["error"] is None for k in recs if k != "2")
+    assert summary["metrics"]["n_failed"] == 1
+    assert json.loads((tmp_path / "r" / "config.json").read_text())["config"][
+        "episode_timeout"] == 4.0
+
+
+def test_stuck_where_reads_a_faulthandler_dump():
+    from tampnav_bench.harness.executor import stuck_where
+
+    dump = ("Timeout (0:00:04)!\nThread 0x00007f01 (most recent call first):\n"
+            '  File "/x/pol.py", line 157 in act\n  File "/x/ep.py", line 80 in target\n\n'
+            "Thread 0x00007f00 (most recent call first):\n"
+            '  File "/usr/lib/threading.py", line 1119 in join\n'
+            '  File "/x/executor.py", line 117 in _call\n')
+    assert stuck_where(dump) == ('File "/x/pol.py", line 157 in act; '
+                                 'File "/usr/lib/threading.py", line 1119 in join')
+    assert stuck_where("Timeout (0:00:04)!\n") == "no Python frame recorded"

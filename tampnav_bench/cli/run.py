@@ -64,6 +64,10 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-decisions", type=int, default=50)
     p.add_argument("--step-timeout", type=float, default=60.0,
                    help="seconds a policy may take per decision")
+    p.add_argument("--episode-timeout", type=float, default=None, metavar="SECONDS",
+                   help="seconds one episode may take before its worker is stopped and the "
+                        "episode fails as episode_timeout (a hung simulator; default: max "
+                        "decisions x step timeout + 600)")
     g = p.add_argument_group("TAMP-Nav agent (shortcuts for --policy-arg)")
     g.add_argument("--reasoning", choices=("auto", "dense", "fixed", "never"), default=None,
                    help="when the agent reasons: model decides (auto), every step, every "
@@ -142,6 +146,7 @@ def config_from_args(args: argparse.Namespace, **overrides):
         "sample": args.sample, "sample_seed": args.sample_seed,
         "workers": args.workers, "rig": args.rig, "max_decisions": args.max_decisions,
         "step_timeout": args.step_timeout,
+        "episode_timeout": getattr(args, "episode_timeout", None),
         "data_path": None if getattr(args, "data_path", None) is None else str(
             Path(args.data_path).expanduser().absolute()),
         "scenes_dir": None if getattr(args, "scenes_dir", None) is None else str(

@@ -41,6 +41,10 @@ class RunConfig:
     atomic-action equivalent; an episode ends at either limit."""
     step_timeout: float = 60.0
     """Wall-clock seconds a policy may take for one decision before the episode fails."""
+    episode_timeout: float | None = None
+    """Wall-clock seconds one episode may take before its worker is stopped and the episode
+    fails as ``episode_timeout`` (a hung simulator); None: ``max_decisions × step_timeout``
+    plus 600 s, so a policy within its step budget is never cut off."""
     depth_noise_sigma: float = 0.0
     """Multiplicative noise on the selected pixel's depth, d·ε with ε ~ N(1, σ²) (paper §4)."""
     record: bool = False
@@ -62,6 +66,12 @@ class RunConfig:
     policy_isolation: str = "process"
     """``process``: the policy runs in a child process, killed on timeout; ``thread``: in the
     worker (a policy holding the GIL cannot be stopped)."""
+
+    def watchdog_seconds(self) -> float:
+        """The episode watchdog's limit (``episode_timeout`` or its default)."""
+        if self.episode_timeout is not None:
+            return float(self.episode_timeout)
+        return self.max_decisions * self.step_timeout + 600.0
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict of every field."""

@@ -14,10 +14,17 @@ running (each worker notes its current job in a scratch file named by its pid) a
 signal or exit code, rebuilds the pool, requeues the other in-flight jobs unchanged and
 retries the culprit up to ``max_attempts`` times before yielding it as failed. It never
 waits on a dead worker, so a run always ends.
+
+A worker that hangs (a simulator stuck in C code, a deadlock) is stopped by the episode
+watchdog: with ``job_timeout`` set, each job arms :func:`faulthandler.dump_traceback_later`,
+whose C thread needs no GIL, so it fires even when Python is stuck; it writes the worker's
+stack to a scratch file and exits the process. The executor then reports that episode as
+``episode_timeout`` with the frame it was stuck in, and does not retry it.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import shutil
 import signal
@@ -89,38 +96,88 @@ class InlineExecutor:
 _worker: Worker | None = None
 _factory: WorkerFactory | None = None
 _scratch: Path | None = None
+_timeout: float | None = None
 
 
-def _init(factory: WorkerFactory, scratch: str) -> None:
+def _init(factory: WorkerFactory, scratch: str, timeout: float | None = None) -> None:
     from tampnav_bench.harness.isolation import exit_with_parent
 
-    global _factory, _scratch
-    _factory, _scratch = factory, Path(scratch)
+    global _factory, _scratch, _timeout
+    _factory, _scratch, _timeout = factory, Path(scratch), timeout
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
     exit_with_parent()  # a driver killed by SIGKILL leaves no orphaned worker behind
 
 
 def _call(job_key: str, job: Any) -> Any:
-    global _worker
     assert _scratch is not None and _factory is not None
     note = _scratch / str(os.getpid())
     note.write_text(job_key)
     try:
-        if _worker is None:
-            try:
-                _worker = _factory()
-            except Exception as e:  # noqa: BLE001
-                return JobFailed(f"worker start failed: {type(e).__name__}: {e}",
-                                 kind="harness_error")
-            # Runs when the pool shuts the worker down: the policy's close() (and the env's).
-            close = getattr(_worker, "close", None)
-            if callable(close):
-                from multiprocessing.util import Finalize
-
-                Finalize(None, close, exitpriority=10)
-        return safe_call(_worker, job)
+        with watchdog(_timeout, _scratch / f"{os.getpid()}.stuck"):
+            return _run_job(job)
     finally:
         note.unlink(missing_ok=True)
+
+
+class watchdog:  # noqa: N801 - used as a context manager, like contextlib's
+    """Exit this process after ``timeout`` s, writing every thread's stack to ``path`` first.
+
+    None disarms it. On a normal exit from the block the file is removed.
+    """
+
+    def __init__(self, timeout: float | None, path: Path) -> None:
+        self.timeout, self.path, self.file = timeout, path, None
+
+    def __enter__(self) -> watchdog:
+        if self.timeout is not None:
+            self.file = open(self.path, "w")  # noqa: SIM115 - must stay open for the C thread
+            faulthandler.dump_traceback_later(self.timeout, repeat=False, file=self.file,
+                                              exit=True)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.file is not None:
+            faulthandler.cancel_dump_traceback_later()
+            self.file.close()
+            self.path.unlink(missing_ok=True)
+
+
+def stuck_where(dump: str, most: int = 3) -> str:
+    """Where each thread was in a faulthandler dump: its innermost ``File …`` line.
+
+    Up to ``most`` threads, "; "-joined (the dump lists the innermost frame first). When the
+    innermost frame is in the standard library, the innermost frame outside it follows in
+    brackets ("…re/__init__.py", line 166 in match (from "…/policy.py", line 9 in act)).
+    """
+    import sysconfig
+
+    stdlib = sysconfig.get_paths()["stdlib"]
+    blocks = [[ln.strip() for ln in b.splitlines() if ln.strip().startswith("File ")]
+              for b in dump.split("Thread 0x")[1:] or [dump]]
+    tops = []
+    for frames in (b for b in blocks if b):
+        own = next((f for f in frames if not f.startswith(f'File "{stdlib}')), frames[0])
+        tops.append(frames[0] if own == frames[0] else f"{frames[0]} (from {own})")
+    return "; ".join(tops[:most]) if tops else "no Python frame recorded"
+
+
+def _run_job(job: Any) -> Any:
+    """Run one job on this process's worker, building the worker on first use."""
+    global _worker
+    assert _factory is not None
+    if _worker is None:
+        try:
+            _worker = _factory()
+        except Exception as e:  # noqa: BLE001
+            return JobFailed(f"worker start failed: {type(e).__name__}: {e}",
+                             kind="harness_error")
+        # Runs when the pool shuts the worker down: the policy's close() (and the env's).
+        close = getattr(_worker, "close", None)
+        if callable(close):
+            from multiprocessing.util import Finalize
+
+            Finalize(None, close, exitpriority=10)
+    return safe_call(_worker, job)
 
 
 def describe_exit(exitcode: int | None) -> str:
@@ -133,13 +190,17 @@ def describe_exit(exitcode: int | None) -> str:
 class LocalExecutor:
     """Runs jobs on up to ``workers`` local processes, surviving dead workers (see module)."""
 
-    def __init__(self, workers: int, max_attempts: int = 2) -> None:
+    def __init__(self, workers: int, max_attempts: int = 2,
+                 job_timeout: float | None = None) -> None:
         if workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
         if max_attempts < 1:
             raise ValueError(f"max_attempts must be >= 1, got {max_attempts}")
+        if job_timeout is not None and not job_timeout > 0:
+            raise ValueError(f"job_timeout must be > 0 seconds, got {job_timeout}")
         self.workers = workers
         self.max_attempts = max_attempts
+        self.job_timeout = job_timeout
         self.pools_started = 0
 
     def run(self, factory: WorkerFactory, jobs: Iterable[Any],
@@ -157,7 +218,8 @@ class LocalExecutor:
                 for f in scratch.iterdir():
                     f.unlink()
                 pool = ProcessPoolExecutor(n, mp_context=mp.get_context("spawn"),
-                                           initializer=_init, initargs=(factory, str(scratch)))
+                                           initializer=_init,
+                                           initargs=(factory, str(scratch), self.job_timeout))
                 # The pool's own pid → Process map (kept after a break; private but stable
                 # since 3.2): it gives the dead worker's exit code. Without it: "unknown".
                 procs = getattr(pool, "_processes", None)
@@ -207,11 +269,14 @@ class LocalExecutor:
         for p in list(procs.values()):
             p.join(5)
         by_key = {str(key(j)): j for j in inflight.values()}
-        running = {}
+        running, stuck = {}, {}
         for p in list(procs.values()):
             note = scratch / str(p.pid)
             if note.exists():
                 running[note.read_text()] = p.exitcode
+                dump = scratch / f"{p.pid}.stuck"
+                if dump.exists() and dump.stat().st_size:
+                    stuck[note.read_text()] = stuck_where(dump.read_text(errors="replace"))
         sigterm = -int(signal.SIGTERM)
         # The pool SIGTERMs the survivors when it breaks: the culprit exited otherwise.
         culprits = {k: c for k, c in running.items() if c != sigterm and k in by_key}
@@ -222,6 +287,11 @@ class LocalExecutor:
                 pending.appendleft(job)
                 continue
             deaths[key(job)] = deaths.get(key(job), 0) + 1
+            if k in stuck:  # the watchdog stopped it: a hang, not a crash; not retried
+                yield job, JobFailed(f"episode took longer than {self.job_timeout:g} s; its "
+                                     f"worker process was stopped while in {stuck[k]}",
+                                     deaths[key(job)], kind="episode_timeout")
+                continue
             if deaths[key(job)] >= self.max_attempts:
                 code = culprits[k]
                 why = describe_exit(code) if code is not None else "exit status unknown"
@@ -233,16 +303,21 @@ class LocalExecutor:
 
 
 def make_executor(kind: str = "local", workers: int = 1, address: str | None = None,
-                  max_attempts: int = 2) -> Executor:
-    """The executor named by ``--executor`` (``local``, ``inline`` or ``ray``)."""
+                  max_attempts: int = 2, job_timeout: float | None = None) -> Executor:
+    """The executor named by ``--executor`` (``local``, ``inline`` or ``ray``).
+
+    ``job_timeout`` (seconds per episode) arms the watchdog of the local and Ray executors;
+    the inline executor runs in the driver and cannot stop a hung episode.
+    """
     if kind == "inline":
         return InlineExecutor()
     if kind == "local":
-        return LocalExecutor(workers, max_attempts=max_attempts)
+        return LocalExecutor(workers, max_attempts=max_attempts, job_timeout=job_timeout)
     if kind == "ray":
         from tampnav_bench.harness.ray_executor import RayExecutor
 
-        return RayExecutor(address=address, workers=workers, max_attempts=max_attempts)
+        return RayExecutor(address=address, workers=workers, max_attempts=max_attempts,
+                           job_timeout=job_timeout)
     from tampnav_bench.errors import RegistryError
 
     raise RegistryError(f"unknown executor {kind!r} (known: {', '.join(EXECUTORS)})")

@@ -11,6 +11,9 @@
 * A worker process that dies (node lost, OOM kill, segfault) is retried by Ray up to
   ``max_attempts - 1`` more times (``max_retries``, system failures only); after that the
   episode is yielded as :class:`~tampnav_bench.harness.executor.JobFailed` with Ray's reason.
+* An episode that hangs is stopped by the episode watchdog (``job_timeout``; see
+  :mod:`~tampnav_bench.harness.executor`), which exits its worker process: Ray sees a dead
+  worker, so the episode is retried like a crash and then failed with Ray's reason.
 * Results come back to the driver, which alone writes the run folder and drops any second
   result for an id (idempotent by episode id), so a retried task can never duplicate a record.
 
@@ -22,10 +25,11 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Hashable, Iterable, Iterator
+from pathlib import Path
 from typing import Any
 
 from tampnav_bench.errors import TampNavError
-from tampnav_bench.harness.executor import JobFailed, JobKey, WorkerFactory, safe_call
+from tampnav_bench.harness.executor import JobFailed, JobKey, WorkerFactory, safe_call, watchdog
 
 _cache: dict[str, Any] = {}
 
@@ -34,8 +38,21 @@ class RayUnavailable(TampNavError):
     """Ray is not installed or the cluster cannot be reached."""
 
 
-def _task_body(factory: WorkerFactory, factory_id: str, job: Any) -> tuple[Any, dict]:
-    """Runs on a Ray worker: build (once) and call the worker; report this node's versions."""
+def _task_body(factory: WorkerFactory, factory_id: str, job: Any,
+               timeout: float | None = None) -> tuple[Any, dict]:
+    """Runs on a Ray worker: build (once) and call the worker; report this node's versions.
+
+    With ``timeout`` the episode watchdog exits the worker process when the episode takes
+    longer (Ray then reports the worker dead and retries it like a crash).
+    """
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="tampnav-watchdog-") as d:
+        with watchdog(timeout, Path(d) / "stuck"):
+            return _task_job(factory, factory_id, job)
+
+
+def _task_job(factory: WorkerFactory, factory_id: str, job: Any) -> tuple[Any, dict]:
     from tampnav_bench.harness.config import environment_versions
 
     if _cache.get("id") != factory_id:
@@ -57,10 +74,11 @@ class RayExecutor:
     """Runs jobs as Ray tasks (see the module docstring)."""
 
     def __init__(self, address: str | None = None, workers: int = 1,
-                 max_attempts: int = 2) -> None:
+                 max_attempts: int = 2, job_timeout: float | None = None) -> None:
         self.address = address
         self.workers = workers
         self.max_attempts = max_attempts
+        self.job_timeout = job_timeout
 
     def _connect(self):
         try:
@@ -106,7 +124,7 @@ class RayExecutor:
             while pending or inflight:
                 while pending and len(inflight) < window:
                     job = pending.popleft()
-                    inflight[task.remote(ref, fid, job)] = job
+                    inflight[task.remote(ref, fid, job, self.job_timeout)] = job
                 done, _ = ray.wait(list(inflight), num_returns=1)
                 for obj in done:
                     job = inflight.pop(obj)

@@ -249,7 +249,8 @@ def _run_locked(cfg, public, out, rundir, jobs, desc, done, sha, redactor,
     bar = tqdm(total=len(jobs), initial=len(records), desc=f"{cfg.policy} {cfg.split}",
                unit="ep", disable=not progress, dynamic_ncols=True)
     t0 = time.perf_counter()
-    executor = make_executor(cfg.executor, cfg.workers, cfg.address)
+    executor = make_executor(cfg.executor, cfg.workers, cfg.address,
+                             job_timeout=cfg.watchdog_seconds())
     try:
         for job, outcome in executor.run(WorkerFactory(cfg, str(out)), todo,
                                          key=lambda j: j.episode.episode_id):

@@ -37,7 +37,10 @@ def validate_config(cfg: RunConfig, policy_cls: type) -> None:
     _positive_int(cfg.workers, "--workers", allow_none=False)
     _positive_int(cfg.max_decisions, "--max-decisions", allow_none=False)
     _positive_int(cfg.max_atomic_steps, "max_atomic_steps", allow_none=False)
-    for flag, v in (("--step-timeout", cfg.step_timeout),):
+    timeouts = [("--step-timeout", cfg.step_timeout)]
+    if cfg.episode_timeout is not None:
+        timeouts.append(("--episode-timeout", cfg.episode_timeout))
+    for flag, v in timeouts:
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise ConfigError(f"{flag} {v!r}: must be a finite number of seconds > 0")
     if not (math.isfinite(cfg.depth_noise_sigma) and cfg.depth_noise_sigma >= 0):
