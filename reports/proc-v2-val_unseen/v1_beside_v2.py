@@ -30,8 +30,23 @@ COLUMNS = (("NE↓", "ne_mean", 1.0), ("OS↑", "oracle_success_mean", 100.0),
            ("SR↑", "success_mean", 100.0), ("SPL↑", "spl_mean", 100.0))
 
 
+ROOT = HERE.parent.parent
 #: v1 full runs missing from the v1 report, by the row label they stand for.
-V1_RUNS = {"forward full": HERE.parent.parent / "runs/r2r-proc-v1/val_unseen/forward"}
+V1_RUNS = {"forward full": ROOT / "runs/r2r-proc-v1/val_unseen/forward"}
+#: Run folder names of the v1 rows (reports/reproduce.sh).
+V1_FOLDERS = {"oracle full": "oracle", "random full": "random", "forward full": "forward",
+              "blind full": "blind", "tampnav reasoning=auto full": "tampnav-auto"}
+
+
+def _sr_ci(folder: Path) -> str:
+    """"[a, b]" (SR in %, 95 % bootstrap) of a run folder, or "—" when it is absent."""
+    if not (folder / "config.json").is_file():
+        return "—"
+    from tampnav_bench.analysis.runs import load_run
+    from tampnav_bench.analysis.stats import bootstrap_mean_ci
+
+    _, lo, hi = bootstrap_mean_ci(load_run(folder).metric("success"))
+    return f"[{100 * lo:.1f}, {100 * hi:.1f}]"
 
 
 def _rows(path: Path) -> dict[str, dict[str, str]]:
@@ -64,15 +79,19 @@ def main() -> None:
         "",
         f"Made by `python {Path(__file__).relative_to(HERE.parent.parent)}` from "
         f"`{V1.relative_to(HERE.parent.parent)}` and `{V2.relative_to(HERE.parent.parent)}`. "
-        "NE in metres, OS / SR / SPL in %. Confidence intervals are in each report.",
+        "NE in metres, OS / SR / SPL in %. SR CI: 95 % percentile bootstrap over episodes "
+        "(10,000 resamples, seed 0), from the run folders under `runs/` when present.",
         "",
-        f"| method | {head} | n v1 | n v2 |",
-        "|---|" + "---|" * (2 * len(COLUMNS) + 2),
+        f"| method | {head} | SR CI v1 | SR CI v2 | n v1 | n v2 |",
+        "|---|" + "---|" * (2 * len(COLUMNS) + 4),
     ]
     for name, k1, k2 in METHODS:
         a, b = v1.get(k1), v2.get(k2)
         cells = " | ".join(f"{_cell(a, key, s)} | {_cell(b, key, s)}" for _, key, s in COLUMNS)
-        lines.append(f"| {name} | {cells} | {a['n_episodes'] if a else '—'} | "
+        cis = " | ".join(_sr_ci(ROOT / "runs" / bench / "val_unseen" / folder)
+                         for bench, folder in (("r2r-proc-v1", V1_FOLDERS.get(k1, "")),
+                                               ("r2r-proc-v2", k2)))
+        lines.append(f"| {name} | {cells} | {cis} | {a['n_episodes'] if a else '—'} | "
                      f"{b['n_episodes'] if b else '—'} |")
     (HERE / "v1_beside_v2.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
