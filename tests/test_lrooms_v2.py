@@ -1,6 +1,8 @@
 """house-gen-v2 L-shaped rooms: outline, walls, doors, furniture, room membership, stats."""
 
 import json
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +14,9 @@ from tampnav_bench.scenes import polygons as pg
 from tampnav_bench.scenes.procgen import floorplan_v2 as fp2
 from tampnav_bench.scenes.procgen import generate_house, generate_house_v2
 from tampnav_bench.scenes.spec import HouseSpec
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _houses import connected  # noqa: E402
 
 #: v2 houses with L rooms (medium s1000: two interlocking L rooms; large s2: three; large
 #: s4072: an office whose doors lie on its notch walls).
@@ -78,23 +83,12 @@ def test_no_wall_inside_an_l_and_doors_on_real_walls(seed, size):
             assert on_boundary(spec.room(name).polygon, d.position, d.axis, d.width / 2), d
 
 
-def _connected(spec: HouseSpec) -> bool:
-    adj = {r.name: set() for r in spec.rooms}
-    for d in spec.doors:
-        adj[d.rooms[0]].add(d.rooms[1])
-        adj[d.rooms[1]].add(d.rooms[0])
-    seen, todo = {spec.rooms[0].name}, [spec.rooms[0].name]
-    while todo:
-        for n in adj[todo.pop()] - seen:
-            seen.add(n)
-            todo.append(n)
-    return len(seen) == len(spec.rooms)
 
 
 @pytest.mark.parametrize("seed,size", L_HOUSES)
 def test_objects_stay_inside_the_l(seed, size):
     spec = generate_house_v2(seed, size)
-    assert _connected(spec)
+    assert connected(spec)
     assert generate_house_v2(seed, size).to_json() == spec.to_json()
     for r in _l_rooms(spec):
         objs = [o for o in spec.objects if o.room == r.name]

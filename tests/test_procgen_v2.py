@@ -1,6 +1,8 @@
 """house-gen-v2: footprints, hallways, open plan, categories, lights; v1 ids still resolve."""
 
+import sys
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,29 +13,17 @@ from tampnav_bench.scenes.procgen import HOUSE_GENERATORS, generate_house, gener
 from tampnav_bench.scenes.procgen import floorplan_v2 as fp2
 from tampnav_bench.scenes.procgen.furniture_v2 import RECIPES_V2, make_parts_v2
 from tampnav_bench.scenes.scene import get_scene
-from tampnav_bench.scenes.spec import HouseSpec
 
-
-def _connected(spec: HouseSpec) -> bool:
-    adj: dict[str, set[str]] = {r.name: set() for r in spec.rooms}
-    for d in spec.doors:
-        a, b = d.rooms
-        adj[a].add(b)
-        adj[b].add(a)
-    seen, todo = {spec.rooms[0].name}, [spec.rooms[0].name]
-    while todo:
-        for n in adj[todo.pop()] - seen:
-            seen.add(n)
-            todo.append(n)
-    return len(seen) == len(spec.rooms)
+sys.path.insert(0, str(Path(__file__).parent))
+from _houses import connected  # noqa: E402
 
 
 @pytest.mark.parametrize("size", ["small", "medium", "large"])
-def test_deterministic_and_connected(size):
+def test_deterministic_andconnected(size):
     for seed in (2000, 2001, 2002):
         a, b = generate_house_v2(seed, size), generate_house_v2(seed, size)
         assert a.to_json() == b.to_json()
-        assert a.generator == "house-gen-v2" and _connected(a)
+        assert a.generator == "house-gen-v2" and connected(a)
 
 
 def test_layout_variety():
