@@ -677,7 +677,8 @@ REVISION_HISTORY = (
     "revision 1 (commit 4f3f016): first house-gen-v2 / instr-gen-v2 files. "
     "revision 2 (2026-12-15): house-gen-v2 gains L-shaped rooms and uses three room-light "
     "slots; instr-gen-v2 gains a larger lexicon, turn sizes in degrees, closing sentences, a "
-    "shorter R2R word budget, and draws each text from its own stream seeded by the path."
+    "shorter R2R word budget and terse R2R texts, and draws each text from its own stream "
+    "seeded by the path."
 )
 
 

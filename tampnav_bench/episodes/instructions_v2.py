@@ -50,7 +50,8 @@ from tampnav_bench.episodes.instructions import (
 )
 
 INSTRUCTION_GENERATOR_V2 = "instr-gen-v2"
-#: Pre-release revisions of the grammar (2: larger lexicon, degrees, closings, own stream).
+#: Pre-release revisions of the grammar (2: larger lexicon, degrees, closings, terse R2R
+#: texts, own stream).
 INSTRUCTION_REVISIONS: dict[str, int] = {INSTRUCTION_GENERATOR_V2: 2}
 STYLES = ("r2r", "rxr")
 
@@ -66,6 +67,9 @@ DEGREE_CLAIMS, DEGREE_TOLERANCE = (45, 90, 180), 20.0
 R2R_WORDS = 24.0
 #: Chance scale of optional descriptions in R2R texts (revision 1: 0.35; RxR: 1).
 R2R_DETAIL = 0.2
+#: Share of R2R texts said tersely: only what must be said (exits, turning entries, the
+#: stop), no door, room or landmark descriptions (R2R-CE has many short texts: p5 12 words).
+R2R_TERSE = 0.5
 #: Room size rules: area (m²) under ``SMALL_AREA`` is small, over ``LARGE_AREA`` large;
 #: shorter side at most ``NARROW_SIDE`` is narrow; long side / short side ≥ ``LONG_RATIO`` long.
 SMALL_AREA, LARGE_AREA, NARROW_SIDE, LONG_RATIO = 7.0, 24.0, 2.0, 2.5
@@ -348,6 +352,8 @@ class _Writer:
         self.rng, self.style = rng, style
         #: Scales the chance of optional descriptions (short R2R texts, rich RxR ones).
         self.detail = R2R_DETAIL if style == "r2r" else 1.0
+        #: A terse text (R2R only, set by :func:`render_r2r`): no optional descriptions.
+        self.terse = False
         self.mentions: dict[str, Any] = {
             "rooms": [], "doors": [], "turns": [], "landmarks": [], "stop": None,
             "room_words": [], "relations": [], "room_refs": [], "distances": [],
@@ -478,14 +484,15 @@ class _Writer:
                                "colour": colour is not None, "name": name}
         phrase = name
         part = lx.FRAME_PART.get(obj.category)
-        if part and "frame" in info and " with " not in name and self.chance(0.3):
+        if (part and "frame" in info and " with " not in name and not self.terse
+                and self.chance(0.3)):
             fw = self.pick(lx.FRAME_NAMES[info["frame"]])
             rec["frame_words"] = fw
             art = "a " if part in ("frame", "stand", "base") else ""
             phrase = f"{phrase} with {art}{fw} {part}"
             rec["place_ok"] = False
         feats = lx.FEATURES.get(obj.category)
-        if (feats and "frame_words" not in rec and " with " not in name
+        if (feats and "frame_words" not in rec and " with " not in name and not self.terse
                 and self.chance(0.25 * self.detail + 0.1)):
             feat = self.pick(feats)
             rec["feature"] = feat
@@ -510,7 +517,8 @@ class _Writer:
     def landmark(self, lm: Landmark, ref: str = "path") -> str:
         """A name for a landmark (colour when needed, often otherwise), recorded."""
         obj = self.view.objects[lm.obj_id]
-        colour = obj.colour if lm.needs_colour or self.chance(0.6) else None
+        colour = (obj.colour if lm.needs_colour or (not self.terse and self.chance(0.6))
+                  else None)
         return self._name(lm, colour, ref)
 
     def fresh(self, lms: list[Landmark], behind: bool = False) -> list[Landmark]:
@@ -617,7 +625,7 @@ def _exit_clause(w: _Writer, v: Visit) -> Clause:
 def _door_phrase(w: _Writer, v: Visit) -> str | None:
     """"the second door on your left", "the doorway across from the sofa", … or None."""
     d = v.exit
-    if d is None or not w.chance(0.3 + 0.45 * w.detail):
+    if d is None or w.terse or not w.chance(0.3 + 0.45 * w.detail):
         return None
     noun = w.door_noun(d.door_id)
     if d.side in ("left", "right"):
@@ -913,14 +921,16 @@ def _finish(sentences: list[str], w: _Writer) -> str:
 def render_r2r(w: _Writer) -> str:
     """One to four sentences in the R2R register: start, exit, a few rooms, a landmark, stop.
 
-    A word budget drawn per instruction (about N(31, 9), 13-60 words) keeps optional
+    A word budget drawn per instruction (about N(24, 9), 12-60 words) keeps optional
     clauses (landmarks, distances, rooms passed straight through) only while they fit, so
     lengths spread like R2R's; the start turn, exits, turning entries and the stop always
-    stay.
+    stay. A share :data:`R2R_TERSE` of texts keeps only those.
     """
     f = w.facts
     visits = f.visits
     budget = float(np.clip(w.rng.normal(R2R_WORDS, 9.0), 12.0, 60.0)) - 7.0
+    if w.chance(R2R_TERSE):
+        w.terse, w.detail, budget = True, 0.0, 0.0
     clauses = _start_clauses(w)
 
     def optional(make: Any) -> bool:
@@ -989,7 +999,8 @@ def render_r2r(w: _Writer) -> str:
             sents[k] = w.pick(lx.LEADS) + _lower(sents[k])
         elif r < 0.2:
             sents[k] = w.pick(lx.NEXT) + ", " + _lower(sents[k])
-    if sents and not sents[0].lower().startswith(_SUB_STARTS) and w.chance(0.2):
+    if (sents and not w.terse and not sents[0].lower().startswith(_SUB_STARTS)
+            and w.chance(0.2)):
         context = _start_context(w)
         if context:
             sents[0] = context + _lower(sents[0])
