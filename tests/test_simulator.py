@@ -196,3 +196,28 @@ def test_navmap_comes_from_collision_geometry(tiny_sim):
     comp = nav.largest_component()
     for door in spec.doors:
         assert nav.component(np.array(door.position)) == comp
+
+
+def test_an_episode_does_not_depend_on_what_ran_before(tiny_scene):
+    """set_pose (every reset) starts from fresh MuJoCo state: the same wall-sliding drive
+    gives bit-identical poses on a fresh simulator and on one that just drove elsewhere
+    (sim-v1 kept the solver's warm start of the previous episode)."""
+    from tampnav_bench.sim.simulator import Simulator
+
+    def drive(sim, x, y, yaw, n=40):
+        sim.set_pose(x, y, yaw)
+        return [sim.atomic(1) and sim.pose() for _ in range(n)]
+
+    fresh = Simulator(tiny_scene)
+    used = Simulator(tiny_scene)
+    try:
+        x, y = _free_pose(fresh)
+        (bx0, by0), (bx1, by1) = fresh.scene.spec.bounds
+        drive(used, x, y, math.radians(150), n=60)  # another "episode" into another wall
+        a = drive(fresh, x, y, math.radians(-30))
+        b = drive(used, x, y, math.radians(-30))
+        assert a == b
+        assert np.all(fresh.data.qacc_warmstart == used.data.qacc_warmstart)
+    finally:
+        fresh.close()
+        used.close()

@@ -47,7 +47,11 @@ Snapshots
 
 Version history
     v0: initial release. Task-owned budgets (``navtask-v1``): atomic actions count towards
-    ``max_atomic_steps``, not ``max_decisions``.
+    ``max_atomic_steps``, not ``max_decisions``. Simulator ``sim-v2`` (2026-12-15): reset
+    starts from fresh MuJoCo state (the solver's warm start no longer leaks from the previous
+    episode run on the same env; found when a rerun of random on r2r-proc-v2 differed from
+    the first run in 1 of 1,839 contact-heavy episodes, the two runs having handed episodes to
+    the two workers in different orders). Runs record it as ``versions.simulator``.
 """
 
 from __future__ import annotations

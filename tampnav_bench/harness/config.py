@@ -139,10 +139,12 @@ def environment_versions() -> dict[str, str]:
     import mujoco
 
     import tampnav_bench
+    from tampnav_bench.sim.simulator import SIM_VERSION
 
     return {
         "tampnav_bench": tampnav_bench.__version__,
         "harness": HARNESS_VERSION,
+        "simulator": SIM_VERSION,
         "mujoco": mujoco.__version__,
         "gymnasium": gymnasium.__version__,
         "numpy": np.__version__,

@@ -29,6 +29,11 @@ from tampnav_bench.sim.controller import (
 from tampnav_bench.sim.rig import CameraRig, get_rig, mujoco_to_opencv, pixel_to_world
 from tampnav_bench.sim.room_lights import RoomLights
 
+#: Behaviour version of the simulator, recorded in every run's ``config.json`` (``versions``).
+#: sim-v2 (2026-12-15): ``set_pose`` (every episode reset) starts from fresh MuJoCo state;
+#: sim-v1 leaked the solver's warm start from the previous episode on the same worker.
+SIM_VERSION = "sim-v2"
+
 
 @dataclass(frozen=True)
 class Observation:
@@ -123,7 +128,13 @@ class Simulator:
         return float(q[0]), float(q[1]), float(q[2])
 
     def set_pose(self, x: float, y: float, yaw: float) -> None:
-        """Teleport the agent (at rest) to (x, y, yaw)."""
+        """Teleport the agent (at rest) to (x, y, yaw), with all other MuJoCo state fresh.
+
+        ``mj_resetData`` first: without it the solver's warm start (``qacc_warmstart``) and
+        the clock carried over from whatever ran before on this simulator, so an episode's
+        contacts depended on which episode a worker had run last (:data:`SIM_VERSION` sim-v2).
+        """
+        mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self.qpos_ids] = (x, y, yaw)
         self.data.qvel[self.dof_ids] = 0.0
         self.data.ctrl[self.act_ids] = 0.0
