@@ -184,7 +184,7 @@ def room_attributes(view: HouseView, room: str) -> set[str]:
     i = view.room_index[room]
     x0, y0, x1, y1 = view.rects[i]
     w, h = x1 - x0, y1 - y0
-    area = w * h if view.is_rect(i) else view.areas[i]
+    area = view.areas[i]
     out = set()
     if area < SMALL_AREA:
         out.add("small")
@@ -255,11 +255,7 @@ def room_roles(view: HouseView, room: str) -> set[str]:
 
 
 def _area(view: HouseView, room: str) -> float:
-    i = view.room_index[room]
-    if not view.is_rect(i):
-        return float(view.areas[i])
-    x0, y0, x1, y1 = view.rects[i]
-    return float((x1 - x0) * (y1 - y0))
+    return float(view.areas[view.room_index[room]])
 
 
 def unique_role(view: HouseView, room: str, role: str) -> bool:
@@ -561,19 +557,29 @@ class _Writer:
     def _degrees(self, t: Turn) -> str | None:
         """The turn by its size ("turn ninety degrees to the left", "do a one-eighty").
 
-        Only when a stated size is within :data:`DEGREE_TOLERANCE` of the turn; recorded on
-        the turn's mention as ``degrees``.
+        Recorded on the turn's mention as ``degrees``; None when no stated size fits.
         """
-        size = abs(math.degrees(t.angle))
-        claim = min(DEGREE_CLAIMS, key=lambda c: abs(c - size))
-        if abs(claim - size) > DEGREE_TOLERANCE or (claim == 180) != (t.direction == "around"):
+        said = self.degree_phrase(t.angle, around=t.direction == "around")
+        if said is None:
             return None
-        self.mentions["turns"][-1]["degrees"] = claim
-        d = t.direction
+        self.mentions["turns"][-1]["degrees"], phrase = said
+        return phrase
+
+    def degree_phrase(self, angle: float, around: bool | None = None) -> tuple[int, str] | None:
+        """(claimed degrees, phrase) for a turn of ``angle`` radians (positive: left).
+
+        None when no size in :data:`DEGREE_CLAIMS` is within :data:`DEGREE_TOLERANCE` of it,
+        or when ``around`` is given and disagrees with whether the claim is 180.
+        """
+        size = abs(math.degrees(angle))
+        claim = min(DEGREE_CLAIMS, key=lambda c: abs(c - size))
+        if abs(claim - size) > DEGREE_TOLERANCE or (around is not None
+                                                      and (claim == 180) != around):
+            return None
         if claim == 180:
-            return self.pick(lx.DEGREES_180)
-        spin = lx.SPIN[d] if d in lx.SPIN else ("",)
-        return self.pick(lx.DEGREES[claim]).format(d=d, c=self.pick(spin))
+            return claim, self.pick(lx.DEGREES_180)
+        d = "left" if angle > 0 else "right"
+        return claim, self.pick(lx.DEGREES[claim]).format(d=d, c=self.pick(lx.SPIN[d]))
 
     def distance(self, a: int, b: int) -> str:
         metres = path_distance(self.locs, a, b)
@@ -811,15 +817,12 @@ def _start_degrees(w: _Writer, angle: float) -> str | None:
 
     None when no stated size is within DEGREE_TOLERANCE of it; recorded as ``start_turn``.
     """
-    size = abs(math.degrees(angle))
-    claim = min(DEGREE_CLAIMS, key=lambda c: abs(c - size))
-    if abs(claim - size) > DEGREE_TOLERANCE:
+    said = w.degree_phrase(angle)
+    if said is None:
         return None
-    d = "left" if angle > 0 else "right"
-    w.mentions["start_turn"] = {"dir": d, "degrees": claim}
-    if claim == 180:
-        return w.pick(lx.DEGREES_180)
-    return w.pick(lx.DEGREES[claim]).format(d=d, c=w.pick(lx.SPIN[d]))
+    claim, phrase = said
+    w.mentions["start_turn"] = {"dir": "left" if angle > 0 else "right", "degrees": claim}
+    return phrase
 
 
 def _start_context(w: _Writer) -> str | None:
@@ -1218,8 +1221,9 @@ def verify_mentions_v2(
         elif word.lower() not in low:
             problems.append(f"room {name!r}: {word!r} not in the text")
     problems += _verify_room_refs(view, mentions.get("room_refs", []), low)
-    problems += _verify_relations(view, locs, start_yaw, style, mentions)
-    problems += _verify_turn_degrees(view, locs, start_yaw, style, mentions)
+    facts = describe_path(view, locs, start_yaw, style)
+    problems += _verify_relations(view, locs, facts, mentions)
+    problems += _verify_turn_degrees(facts, mentions)
     widths = {d.door_id: d.width for d in view.spec.doors}
     for door_id, word in mentions.get("door_words", []):
         wdt = widths.get(door_id, 0.0)
@@ -1287,9 +1291,8 @@ def _verify_room_refs(view: HouseView, refs: list[dict[str, Any]], low: str) -> 
     return problems
 
 
-def _verify_relations(view: HouseView, locs: np.ndarray, yaw: float, style: str,
+def _verify_relations(view: HouseView, locs: np.ndarray, facts: PathFacts,
                       mentions: dict[str, Any]) -> list[str]:
-    facts = describe_path(view, locs, yaw, style)
     exits = {v.exit.door_id: v.exit for v in facts.visits if v.exit is not None}
     sides = {m["id"]: m["side"] for m in mentions.get("landmarks", [])}
     problems = []
@@ -1319,14 +1322,10 @@ def _verify_relations(view: HouseView, locs: np.ndarray, yaw: float, style: str,
     return problems
 
 
-def _verify_turn_degrees(view: HouseView, locs: np.ndarray, yaw: float, style: str,
-                         mentions: dict[str, Any]) -> list[str]:
+def _verify_turn_degrees(facts: PathFacts, mentions: dict[str, Any]) -> list[str]:
     """Each turn stated in degrees is a turn of the path within DEGREE_TOLERANCE of it."""
     said = [t for t in mentions.get("turns", []) if "degrees" in t]
     start = mentions.get("start_turn")
-    if not said and not start:
-        return []
-    facts = describe_path(view, locs, yaw, style)
     problems = []
     if start:
         a = facts.start_angle

@@ -24,10 +24,12 @@ stack to a scratch file and exits the process. The executor then reports that ep
 
 from __future__ import annotations
 
+import contextlib
 import faulthandler
 import os
 import shutil
 import signal
+import sys
 import tempfile
 from collections import deque
 from collections.abc import Callable, Hashable, Iterable, Iterator
@@ -119,27 +121,25 @@ def _call(job_key: str, job: Any) -> Any:
         note.unlink(missing_ok=True)
 
 
-class watchdog:  # noqa: N801 - used as a context manager, like contextlib's
-    """Exit this process after ``timeout`` s, writing every thread's stack to ``path`` first.
+@contextlib.contextmanager
+def watchdog(timeout: float | None, path: Path | None = None) -> Iterator[None]:
+    """Exit this process if the block runs longer than ``timeout`` s (None: disarmed).
 
-    None disarms it. On a normal exit from the block the file is removed.
+    Every thread's stack is written first, to ``path`` (removed when the block ends in
+    time) or, without one, to standard error (a Ray worker's log).
     """
-
-    def __init__(self, timeout: float | None, path: Path) -> None:
-        self.timeout, self.path, self.file = timeout, path, None
-
-    def __enter__(self) -> watchdog:
-        if self.timeout is not None:
-            self.file = open(self.path, "w")  # noqa: SIM115 - must stay open for the C thread
-            faulthandler.dump_traceback_later(self.timeout, repeat=False, file=self.file,
-                                              exit=True)
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self.file is not None:
+    if timeout is None:
+        yield
+        return
+    with contextlib.ExitStack() as stack:
+        out = sys.stderr if path is None else stack.enter_context(open(path, "w"))
+        faulthandler.dump_traceback_later(timeout, repeat=False, file=out, exit=True)
+        try:
+            yield
+        finally:
             faulthandler.cancel_dump_traceback_later()
-            self.file.close()
-            self.path.unlink(missing_ok=True)
+    if path is not None:
+        path.unlink(missing_ok=True)
 
 
 def stuck_where(dump: str, most: int = 3) -> str:

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Hashable, Iterable, Iterator
-from pathlib import Path
 from typing import Any
 
 from tampnav_bench.errors import TampNavError
@@ -43,13 +42,11 @@ def _task_body(factory: WorkerFactory, factory_id: str, job: Any,
     """Runs on a Ray worker: build (once) and call the worker; report this node's versions.
 
     With ``timeout`` the episode watchdog exits the worker process when the episode takes
-    longer (Ray then reports the worker dead and retries it like a crash).
+    longer, its stacks going to the worker's log (Ray then reports the worker dead and
+    retries it like a crash).
     """
-    import tempfile
-
-    with tempfile.TemporaryDirectory(prefix="tampnav-watchdog-") as d:
-        with watchdog(timeout, Path(d) / "stuck"):
-            return _task_job(factory, factory_id, job)
+    with watchdog(timeout):
+        return _task_job(factory, factory_id, job)
 
 
 def _task_job(factory: WorkerFactory, factory_id: str, job: Any) -> tuple[Any, dict]:
