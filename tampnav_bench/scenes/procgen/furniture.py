@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
 import numpy as np
 
@@ -542,20 +543,25 @@ def _bench(w: float, d: float, h: float, c: RGB, rng: np.random.Generator) -> li
     ]
 
 
+#: The builder type of a recipe (v1's :data:`Builder`; house-gen-v2's builders also return
+#: facts about the object).
+B = TypeVar("B")
+
+
 @dataclass(frozen=True)
-class Recipe:
+class Recipe(Generic[B]):
     """How to size (width along the wall, depth away from it, height; m) and build a category."""
 
     width: tuple[float, float]
     depth: tuple[float, float]
     height: tuple[float, float]
     colours: tuple[str, ...]
-    build: Builder
+    build: B
     #: Same width and depth (round objects: plants, lamps, baskets).
     square: bool = False
 
 
-RECIPES: dict[str, Recipe] = {
+RECIPES: dict[str, Recipe[Builder]] = {
     "bed": Recipe((0.95, 1.6), (2.0, 2.15), (0.95, 1.2), SOFT, _bed),
     "nightstand": Recipe((0.4, 0.5), (0.36, 0.45), (0.5, 0.6), WOODY, _nightstand),
     "wardrobe": Recipe((0.9, 1.5), (0.55, 0.62), (1.9, 2.2), WOODY + ("blue", "green"), _wardrobe),

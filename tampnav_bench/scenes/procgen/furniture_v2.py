@@ -18,7 +18,6 @@ or "the chair with oak legs" and the verifier can check it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -852,16 +851,8 @@ STONE2: RGB = (0.82, 0.8, 0.76)
 # --------------------------------------------------------------------------- recipes
 
 
-@dataclass(frozen=True)
-class RecipeV2:
-    """Like v1's :class:`~.furniture.Recipe`, with a v2 builder."""
-
-    width: tuple[float, float]
-    depth: tuple[float, float]
-    height: tuple[float, float]
-    colours: tuple[str, ...]
-    build: BuilderV2
-    square: bool = False
+#: v1's :class:`~.furniture.Recipe` with a v2 builder.
+RecipeV2 = f1.Recipe[BuilderV2]
 
 
 def _from_v1(name: str, colours: tuple[str, ...] | None = None,
