@@ -267,10 +267,15 @@ def _overlap(a: Box2, b: Box2, gap: float = 0.0) -> bool:
     return a[0] < b[1] + gap and b[0] < a[1] + gap and a[2] < b[3] + gap and b[2] < a[3] + gap
 
 
-def door_zones(plan: fp.FloorPlan, k: int, interior: Box2) -> tuple[list[Box2], list[Box2]]:
-    """(keep-out boxes in front of each opening of room ``k``, seed strips inside the openings)."""
+def door_zones(plan: fp.FloorPlan, k: int) -> tuple[list[Box2], list[Box2]]:
+    """(keep-out boxes in front of each opening of room ``k``, seed strips inside the openings).
+
+    A seed strip is 0.25 m deep against the wall face at the opening (the door line less half
+    a wall), so it lies at the room's interior edge for a rectangle and on the right wall of
+    an L room alike.
+    """
     keep, seeds = [], []
-    ix0, ix1, iy0, iy1 = interior
+    t = fp.WALL_THICKNESS / 2
     for d in plan.doors:
         if k not in d.rooms:
             continue
@@ -280,12 +285,13 @@ def door_zones(plan: fp.FloorPlan, k: int, interior: Box2) -> tuple[list[Box2], 
         depth = DOOR_CLEAR_DEPTH
         n0, n1 = (d.line - depth, d.line) if lower else (d.line, d.line + depth)
         s0, s1 = d.centre - half + RASTER, d.centre + half - RASTER
+        e0, e1 = (d.line - t - 0.25, d.line - t) if lower else (d.line + t, d.line + t + 0.25)
         if d.axis == "x":
             keep.append((a, b, n0, n1))
-            seeds.append((s0, s1, iy1 - 0.25, iy1) if lower else (s0, s1, iy0, iy0 + 0.25))
+            seeds.append((s0, s1, e0, e1))
         else:
             keep.append((n0, n1, a, b))
-            seeds.append((ix1 - 0.25, ix1, s0, s1) if lower else (ix0, ix0 + 0.25, s0, s1))
+            seeds.append((e0, e1, s0, s1))
     return keep, seeds
 
 
@@ -347,7 +353,7 @@ class _RoomPlacer:
         self.area = room.rect.area_m2
         self.rng = rng
         self.cap = cap
-        self.keep, seeds = door_zones(plan, k, self.interior)
+        self.keep, seeds = door_zones(plan, k)
         self.free = _FreeSpace(self.interior, seeds)
         self.placed: list[_Placed] = []
 

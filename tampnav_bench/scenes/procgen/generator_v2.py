@@ -30,9 +30,6 @@ from tampnav_bench.scenes.procgen.furniture import Companion, Slot
 from tampnav_bench.scenes.procgen.generator import (
     CEILING,
     CLEARANCE,
-    DOOR_CLEAR_DEPTH,
-    DOOR_CLEAR_SIDE,
-    RASTER,
     SIZES,
     WALL_GAP,
     WALL_HEIGHT,
@@ -45,6 +42,7 @@ from tampnav_bench.scenes.procgen.generator import (
     _r,
     _rng,
     _RoomPlacer,
+    door_zones,
     local_box,
 )
 from tampnav_bench.scenes.procgen.textures import MATERIALS
@@ -216,23 +214,7 @@ class _RoomPlacerV2(_RoomPlacer):
         self.notch = [(n[0] - t, n[2] + t, n[1] - t, n[3] + t) for n in pg.notches(poly)]
         m0, n0, m1, n1 = a.metres()
         self.centre_box = (m0 + t, m1 - t, n0 + t, n1 - t)
-        self.keep, seeds = [], []
-        for d in plan.doors:
-            if k not in d.rooms:
-                continue
-            lower = d.rooms[0] == k
-            half = d.width / 2
-            lo, hi = d.centre - half - DOOR_CLEAR_SIDE, d.centre + half + DOOR_CLEAR_SIDE
-            n_0, n_1 = ((d.line - DOOR_CLEAR_DEPTH, d.line) if lower
-                        else (d.line, d.line + DOOR_CLEAR_DEPTH))
-            s0, s1 = d.centre - half + RASTER, d.centre + half - RASTER
-            e0, e1 = (d.line - t - 0.25, d.line - t) if lower else (d.line + t, d.line + t + 0.25)
-            if d.axis == "x":
-                self.keep.append((lo, hi, n_0, n_1))
-                seeds.append((s0, s1, e0, e1))
-            else:
-                self.keep.append((n_0, n_1, lo, hi))
-                seeds.append((e0, e1, s0, s1))
+        self.keep, seeds = door_zones(plan, k)
         self.free = _FreeSpace(self.interior, seeds)
         for n in self.notch:  # the notch and the clearance band along its walls...
             self.free.base |= self.free.mask(n, CLEARANCE)
