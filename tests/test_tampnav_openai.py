@@ -2,11 +2,12 @@ import base64
 import io
 import json
 import socket
+import sys
 import threading
 import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
 
-import numpy as np
 import pytest
 from PIL import Image
 
@@ -19,7 +20,9 @@ from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation
 
 KEY = "sk-test-SECRET-4242"
 W, H = 64, 48
-NAMES = ("front", "left", "back", "right")
+sys.path.insert(0, str(Path(__file__).parent))
+from _obs import NAMES, fake_observation  # noqa: E402
+
 INSTRUCTION = "Walk past the red sofa, then stop next to the white bed."
 
 
@@ -88,13 +91,7 @@ def server(monkeypatch):
 
 
 def obs(step: int, x: float = 0.0) -> PolicyObservation:
-    rng = np.random.default_rng(step)
-    k = np.array([[W / 2, 0, (W - 1) / 2], [0, H / 2, (H - 1) / 2], [0, 0, 1.0]])
-    return PolicyObservation(
-        step=step, odometry=np.array([x, 0.0, 0.0]), elapsed=float(step), view_names=NAMES,
-        intrinsics=k, cam_to_odom=np.tile(np.eye(4), (4, 1, 1)),
-        rgb=rng.integers(0, 255, (4, H, W, 3), dtype=np.uint8),
-        depth=np.full((4, H, W), 2.0, np.float32))
+    return fake_observation(step, W, H, x)
 
 
 def make(server, **kw) -> TampNavPolicy:

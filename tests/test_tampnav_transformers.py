@@ -1,3 +1,6 @@
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -14,7 +17,8 @@ from tampnav_bench.agents.tampnav.policy import TampNavPolicy  # noqa: E402
 from tampnav_bench.policies.base import EpisodeInfo, PolicyObservation  # noqa: E402
 
 W = H = 64
-NAMES = ("front", "left", "back", "right")
+sys.path.insert(0, str(Path(__file__).parent))
+from _obs import fake_observation  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -23,13 +27,7 @@ def tiny(tmp_path_factory):
 
 
 def obs(step: int, x: float = 0.0) -> PolicyObservation:
-    rng = np.random.default_rng(step)
-    k = np.array([[W / 2, 0, (W - 1) / 2], [0, H / 2, (H - 1) / 2], [0, 0, 1.0]])
-    return PolicyObservation(
-        step=step, odometry=np.array([x, 0.0, 0.0]), elapsed=float(step), view_names=NAMES,
-        intrinsics=k, cam_to_odom=np.tile(np.eye(4), (4, 1, 1)),
-        rgb=rng.integers(0, 255, (4, H, W, 3), dtype=np.uint8),
-        depth=np.full((4, H, W), 2.0, np.float32))
+    return fake_observation(step, W, H, x)
 
 
 def agent(tiny, **kw) -> TampNavPolicy:
